@@ -211,6 +211,7 @@ class WearFmuComponent:
                 raise self._error("mapped array variables use different structural parameters")
             self._n_vr = refs.pop()
         self._in_fields = [f for f in INPUT_UNITS if f in self._vars]
+        self._field_index = {f: i for i, f in enumerate(self._in_fields)}
         self._in_vrs = (c_uint * len(self._in_fields))(
             *[self._vars[f].valueReference for f in self._in_fields]
         )
@@ -374,22 +375,28 @@ class WearFmuComponent:
     def set_inputs(self, values: Mapping[str, np.ndarray]) -> None:
         """Set inputs by field name; arrays of length n in the units of ``INPUT_UNITS``."""
         for field, value in values.items():
-            if field not in self._in_fields:
+            i = self._field_index.get(field)
+            if i is None:
                 if field in INPUT_UNITS:
                     continue  # declared absent in the variable map: the law does not use it
                 raise self._error(f"has no input field {field!r}")
-            arr = np.asarray(value, dtype=float)
-            if arr.shape != (self.n,):
-                raise self._error(f"input {field!r} has shape {arr.shape}; expected ({self.n},)")
-            if not np.isfinite(arr).all():
-                j = int(np.flatnonzero(~np.isfinite(arr))[0])
+            if np.size(value) != self.n:
+                raise self._error(f"input {field!r} has {np.size(value)} values; expected {self.n}")
+            self._in[:, i, :] = np.reshape(value, (self._n_inst, self._m))
+        self._in_dirty = True
+        if not np.isfinite(self._in).all():
+            self._raise_non_finite()
+
+    def _raise_non_finite(self) -> None:
+        for field, i in self._field_index.items():
+            bad = np.flatnonzero(~np.isfinite(self._in[:, i, :].reshape(self.n)))
+            if bad.size:
+                j = int(bad[0])
+                value = self._in[:, i, :].reshape(self.n)[j]
                 raise self._error(
                     f"input {field!r} (FMU variable {self._vars[field].name!r}) index {j} "
-                    f"is {arr[j]} (not finite)"
+                    f"is {value} (not finite)"
                 )
-            i = self._in_fields.index(field)
-            self._in[:, i, :] = arr.reshape(self._n_inst, self._m)
-        self._in_dirty = True
 
     def do_step(self, t: float, dt: float) -> None:
         """Advance the recession from ``t`` to ``t + dt`` (s)."""
@@ -418,20 +425,28 @@ class WearFmuComponent:
     def save_state(self) -> Any:
         if not self.supports_rollback:
             raise self._error("cannot save its state (canGetAndSetFMUState is false)")
-        fn = self._c.fn("GetFMUState" if self._fmi3 else "GetFMUstate")
+        name = "GetFMUState" if self._fmi3 else "GetFMUstate"
+        fn = self._c.fn(name)
         handles = []
-        for inst in self._instances:
-            h = c_void_p()
-            self._c.check(fn(inst, byref(h)), "GetFMUState")
-            handles.append(h)
+        try:
+            for inst in self._instances:
+                h = c_void_p()
+                self._c.check(fn(inst, byref(h)), name)
+                handles.append(h)
+        except FmuError:
+            self.release_state({"fmu": handles})
+            raise
         return {"fmu": handles, "time": self._time, "in": self._in.copy(),
                 "out": self._out.copy(), "hdot": self._hdot.copy(),
                 "u0": self._u0.copy() if self._me else None}
 
     def restore_state(self, token: Any) -> None:
-        fn = self._c.fn("SetFMUState" if self._fmi3 else "SetFMUstate")
+        if len(token["fmu"]) != len(self._instances):
+            raise self._error("restore_state: the state token was released or is not this FMU's")
+        name = "SetFMUState" if self._fmi3 else "SetFMUstate"
+        fn = self._c.fn(name)
         for inst, h in zip(self._instances, token["fmu"]):
-            self._c.check(fn(inst, h), "SetFMUState")
+            self._c.check(fn(inst, h), name)
         self._time = token["time"]
         self._in[:] = token["in"]
         self._out[:] = token["out"]
@@ -441,9 +456,10 @@ class WearFmuComponent:
         self._in_dirty = True
 
     def release_state(self, token: Any) -> None:
-        fn = self._c.fn("FreeFMUState" if self._fmi3 else "FreeFMUstate")
+        name = "FreeFMUState" if self._fmi3 else "FreeFMUstate"
+        fn = self._c.fn(name)
         for inst, h in zip(self._instances, token["fmu"]):
-            self._c.check(fn(inst, byref(h)), "FreeFMUState")
+            self._c.check(fn(inst, byref(h)), name)
         token["fmu"] = []
 
     def terminate(self) -> None:

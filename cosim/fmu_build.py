@@ -24,7 +24,7 @@ from pathlib import Path
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 FMU_SOURCES = REPO_ROOT / "fmus"
-CFLAGS = ["-std=c11", "-O2", "-fPIC", "-Wall", "-Wextra", "-fvisibility=hidden"]
+CFLAGS = ["-std=c11", "-O3", "-fno-math-errno", "-fPIC", "-Wall", "-Wextra", "-fvisibility=hidden"]
 
 
 class FmuBuildError(RuntimeError):

@@ -48,32 +48,57 @@ static const WearParameter PARAMETERS[NPAR] = {
                  "0: Y(T) <= 0 is an error; > 0: Y is floored at this value (logged)"},
 };
 
-static int rate(const double *par, double p, double v, double mu, double T,
-                double *hdot, int *floored, char *msg, size_t msg_len)
+/* The loop over points; `unit_exponents` (alpha = beta = gamma = 1, the
+ * paper's Archard case) is a compile-time constant at both call sites, so
+ * the compiler drops the three general powers from the common case. */
+static inline int rate_loop(const double *par, size_t n, const double *p, const double *v,
+                            const double *mu, const double *T, double *hdot, size_t *bad,
+                            size_t *floored, char *msg, size_t msg_len, const int unit_exponents)
 {
-    *floored = 0;
-    if (p <= 0.0) {
-        *hdot = 0.0;
-        return 0;
-    }
-    double H = par[H_FIXED];
-    if (H <= 0.0) {
-        double Y = par[Y_C] - par[Y_M] * tanh((T - par[T_C]) / (2.0 * par[DT0]));
-        if (Y <= par[Y_FLOOR]) {
-            if (par[Y_FLOOR] <= 0.0) {
-                snprintf(msg, msg_len,
-                         "yield strength Y(T = %g K) = %g Pa <= 0 by Eq. 23; "
-                         "set Y_floor > 0 to floor it", T, Y);
-                return 1;
-            }
-            Y = par[Y_FLOOR];
-            *floored = 1;
+    /* Parameters in locals: hdot may alias par as far as the compiler knows. */
+    const double k2 = par[K2], m = par[M_MU], alpha = par[ALPHA], beta = par[BETA],
+                 gamma = par[GAMMA], Y_c = par[Y_C], Y_m = par[Y_M], T_c = par[T_C],
+                 H_fixed = par[H_FIXED], Y_floor = par[Y_FLOOR];
+    const double strain_factor = 3.0 * pow(0.1, -par[N_HARD]); /* H = strain_factor Y */
+    const double half_width = 1.0 / (2.0 * par[DT0]);
+    size_t first_floor = n;
+    for (size_t j = 0; j < n; j++) {
+        if (p[j] <= 0.0) {
+            hdot[j] = 0.0;
+            continue;
         }
-        H = 3.0 * Y * pow(0.1, -par[N_HARD]);
+        double H = H_fixed;
+        if (H <= 0.0) {
+            double Y = Y_c - Y_m * wear_tanh((T[j] - T_c) * half_width);
+            if (Y <= Y_floor) {
+                if (Y_floor <= 0.0) {
+                    *bad = j;
+                    snprintf(msg, msg_len,
+                             "yield strength Y(T = %g K) = %g Pa <= 0 by Eq. 23; "
+                             "set Y_floor > 0 to floor it", T[j], Y);
+                    return 1;
+                }
+                Y = Y_floor;
+                if (first_floor == n) first_floor = j;
+            }
+            H = strain_factor * Y;
+        }
+        double k1 = k2 * wear_pow(mu[j], m);
+        hdot[j] = unit_exponents
+                      ? k1 * p[j] * fabs(v[j]) / H
+                      : k1 * wear_pow(p[j], alpha) * wear_pow(fabs(v[j]), beta) / wear_pow(H, gamma);
     }
-    double k1 = par[K2] * pow(mu, par[M_MU]);
-    *hdot = k1 * pow(p, par[ALPHA]) * pow(fabs(v), par[BETA]) / pow(H, par[GAMMA]);
+    *floored = first_floor;
     return 0;
+}
+
+static int rate(const double *par, size_t n, const double *p, const double *v,
+                const double *mu, const double *T, double *hdot, size_t *bad, size_t *floored,
+                char *msg, size_t msg_len)
+{
+    if (par[ALPHA] == 1.0 && par[BETA] == 1.0 && par[GAMMA] == 1.0)
+        return rate_loop(par, n, p, v, mu, T, hdot, bad, floored, msg, msg_len, 1);
+    return rate_loop(par, n, p, v, mu, T, hdot, bad, floored, msg, msg_len, 0);
 }
 
 const WearLaw WEAR_LAW = {

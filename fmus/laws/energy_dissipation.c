@@ -9,6 +9,8 @@
  * 293.15 K, alpha_E = k'' mu^4.5 / (mu H(293.15 K)) = 4.19e-13 m^3/J
  * (Al 6061-T6, our assumption like k'').
  */
+#include <math.h>
+
 #include "wear_law.h"
 
 enum { ALPHA_E, NPAR };
@@ -19,14 +21,17 @@ static const WearParameter PARAMETERS[NPAR] = {
                  "(Al 6061-T6, matched to archard_thermal at mu = 0.25, 293.15 K)"},
 };
 
-static int rate(const double *par, double p, double v, double mu, double T,
-                double *hdot, int *floored, char *msg, size_t msg_len)
+static int rate(const double *par, size_t n, const double *p, const double *v,
+                const double *mu, const double *T, double *hdot, size_t *bad, size_t *floored,
+                char *msg, size_t msg_len)
 {
     (void)T;
+    (void)bad;
     (void)msg;
     (void)msg_len;
-    *floored = 0;
-    *hdot = p > 0.0 ? par[ALPHA_E] * mu * p * (v < 0.0 ? -v : v) : 0.0;
+    *floored = n;
+    for (size_t j = 0; j < n; j++)
+        hdot[j] = p[j] > 0.0 ? par[ALPHA_E] * mu[j] * p[j] * fabs(v[j]) : 0.0;
     return 0;
 }
 

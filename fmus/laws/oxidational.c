@@ -29,15 +29,18 @@ static const WearParameter PARAMETERS[NPAR] = {
                "hardness (Al 6061-T6 at 293.15 K by Eqs. 22-23)"},
 };
 
-static int rate(const double *par, double p, double v, double mu, double T,
-                double *hdot, int *floored, char *msg, size_t msg_len)
+static int rate(const double *par, size_t n, const double *p, const double *v,
+                const double *mu, const double *T, double *hdot, size_t *bad, size_t *floored,
+                char *msg, size_t msg_len)
 {
     (void)mu;
+    (void)bad;
     (void)msg;
     (void)msg_len;
-    *floored = 0;
-    *hdot = p > 0.0 ? par[A_ARR] * exp(-par[Q_ACT] / (GAS_CONSTANT * T)) * p * fabs(v) / par[HARD]
-                    : 0.0;
+    const double scale = par[A_ARR] / par[HARD], q_over_r = par[Q_ACT] / GAS_CONSTANT;
+    *floored = n;
+    for (size_t j = 0; j < n; j++)
+        hdot[j] = p[j] > 0.0 ? scale * exp(-q_over_r / T[j]) * p[j] * fabs(v[j]) : 0.0;
     return 0;
 }
 

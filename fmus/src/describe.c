@@ -6,6 +6,7 @@
  * fmi3_wear.c.  Usage: describe TOKEN
  */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "wear_law.h"
@@ -45,6 +46,16 @@ static void xml_text(const char *t)
         default: putchar(*t);
         }
     }
+}
+
+/* Shortest %g form of x that reads back exactly. */
+static const char *exact(double x, char *buf, size_t len)
+{
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, len, "%.*g", digits, x);
+        if (strtod(buf, NULL) == x) break;
+    }
+    return buf;
 }
 
 static void base_unit(const Unit *u)
@@ -104,9 +115,11 @@ int main(int argc, char **argv)
            "    <Float64 name=\"hdot\" valueReference=\"7\" causality=\"output\" variability=\"continuous\" initial=\"calculated\" unit=\"m/s\" derivative=\"6\" description=\"wear recession rate\"><Dimension valueReference=\"1\"/></Float64>\n");
     for (size_t i = 0; i < WEAR_LAW.n_parameters; i++) {
         const WearParameter *p = &WEAR_LAW.parameters[i];
+        char b1[32];
         printf("    <Float64 name=\"%s\" valueReference=\"%zu\" causality=\"parameter\" variability=\"fixed\""
-               " start=\"%.17g\" min=\"%.17g\" max=\"%.17g\" unit=\"%s\" description=\"",
-               p->name, 100 + i, p->start, p->min, p->max, p->unit);
+               " start=\"%s\"", p->name, 100 + i, exact(p->start, b1, sizeof b1));
+        printf(" min=\"%s\"", exact(p->min, b1, sizeof b1));
+        printf(" max=\"%s\" unit=\"%s\" description=\"", exact(p->max, b1, sizeof b1), p->unit);
         xml_text(p->description);
         printf("\"/>\n");
     }

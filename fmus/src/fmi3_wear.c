@@ -20,6 +20,7 @@
  *
  * The instantiation token is compiled in as TRIBOSIM_TOKEN by the build step.
  */
+#include <float.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -131,18 +132,16 @@ static void state_defaults(State *s)
 static fmi3Status eval_rates(Instance *inst, double *out)
 {
     State *s = &inst->s;
-    const double *p = field(s, F_P), *v = field(s, F_V), *mu = field(s, F_MU), *T = field(s, F_T);
     char msg[MSG_LEN];
-    for (uint64_t j = 0; j < s->n; j++) {
-        int floored = 0;
-        if (WEAR_LAW.rate(s->par, p[j], v[j], mu[j], T[j], &out[j], &floored, msg, sizeof msg))
-            FAIL(inst, "%s: point %llu: %s", inst->name, (unsigned long long)j, msg);
-        if (floored && !inst->floor_logged) {
-            inst->floor_logged = 1;
-            logf_(inst, fmi3Warning, "logStatusWarning",
-                  "%s: point %llu: documented floor applied (T = %g K); further floors not logged",
-                  inst->name, (unsigned long long)j, T[j]);
-        }
+    size_t bad = 0, floored = s->n;
+    if (WEAR_LAW.rate(s->par, s->n, field(s, F_P), field(s, F_V), field(s, F_MU), field(s, F_T),
+                      out, &bad, &floored, msg, sizeof msg))
+        FAIL(inst, "%s: point %zu: %s", inst->name, bad, msg);
+    if (floored < s->n && !inst->floor_logged) {
+        inst->floor_logged = 1;
+        logf_(inst, fmi3Warning, "logStatusWarning",
+              "%s: point %zu: documented floor applied (T = %g K); further floors not logged",
+              inst->name, floored, field(s, F_T)[floored]);
     }
     return fmi3OK;
 }
@@ -161,6 +160,19 @@ static const char *input_problem(int k, double x)
     if (k == F_MU && x < 0.0) return "is negative (friction coefficient)";
     if (k == F_T && x <= 0.0) return "is not a positive absolute temperature (K)";
     return NULL;
+}
+
+/* Fast check of a whole input array (vectorisable; NaN fails every comparison). */
+static int inputs_ok(int k, const double *x, uint64_t n)
+{
+    int ok = 1;
+    if (k == F_MU)
+        for (uint64_t j = 0; j < n; j++) ok &= (x[j] >= 0.0) & (x[j] <= DBL_MAX);
+    else if (k == F_T)
+        for (uint64_t j = 0; j < n; j++) ok &= (x[j] > 0.0) & (x[j] <= DBL_MAX);
+    else
+        for (uint64_t j = 0; j < n; j++) ok &= fabs(x[j]) <= DBL_MAX;
+    return ok;
 }
 
 /* Length of the value of variable vr, or 0 if vr is not a Float64. */
@@ -386,11 +398,11 @@ fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueR
             if (s->mode == MODE_CONFIGURATION || s->mode == MODE_TERMINATED)
                 FAIL(inst, "%s: inputs cannot be set in this mode", inst->name);
             int k = (int)(vr - VR_P);
-            for (uint64_t j = 0; j < s->n; j++) {
-                const char *why = input_problem(k, values[pos + j]);
-                if (why)
-                    FAIL(inst, "%s: input %s[%llu] = %g %s", inst->name, FIELD_NAME[k],
-                         (unsigned long long)j, values[pos + j], why);
+            if (!inputs_ok(k, values + pos, s->n)) {
+                uint64_t j = 0;
+                while (!input_problem(k, values[pos + j])) j++; /* some j < n fails */
+                FAIL(inst, "%s: input %s[%llu] = %g %s", inst->name, FIELD_NAME[k],
+                     (unsigned long long)j, values[pos + j], input_problem(k, values[pos + j]));
             }
             pos += s->n;
         } else if (vr >= VR_PAR0) {

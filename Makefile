@@ -1,0 +1,37 @@
+# tribosim: set-up, build, run and test.  Everything lives in .venv.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= results/demo
+
+.PHONY: all setup fmus run test test-slow bench clean
+
+all: run
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+fmus: $(STAMP)
+	$(BIN)/tribosim fmu build
+
+# The main job (for now: the wear-law FMU demo; see README).
+run: fmus
+	$(BIN)/tribosim fmu demo --out $(OUT)
+
+test: fmus
+	$(BIN)/python -m pytest -m "not slow"
+
+test-slow: fmus
+	$(BIN)/python -m pytest -m slow
+
+bench: fmus
+	$(BIN)/python benchmarks/bench_fmu.py --out docs/benchmarks.md
+
+clean:
+	rm -rf build results
