@@ -139,7 +139,11 @@ class WearFmuComponent:
         self._time = 0.0
         self._hdot_from_h = "hdot" not in self._vars
         self._hdot = np.zeros(self.n)
-        self._load()
+        try:
+            self._load()
+        except Exception:
+            self.terminate()  # free what was instantiated before the failure
+            raise
 
     # ------------------------------------------------------------ set-up
 
@@ -465,7 +469,7 @@ class WearFmuComponent:
     def terminate(self) -> None:
         """Terminate and free every instance, unload the binary, delete the unpacked FMU."""
         for inst in self._instances:
-            self._c.fn("Terminate")(inst)
+            self._c.fn("Terminate")(inst)  # status ignored: the instance is freed regardless
             self._c.fn("FreeInstance")(inst)
         self._instances = []
         if getattr(self, "_lib", None) is not None:
@@ -478,29 +482,20 @@ class WearFmuComponent:
     # ----------------------------------------------------------- helpers
 
     def _push_inputs(self) -> None:
-        if not self._in_dirty:
-            return
-        k = len(self._in_fields)
-        nvals = k * self._m
-        for inst, ptr in zip(self._instances, self._in_ptrs):
-            if self._fmi3:
-                st = self._set_in(inst, self._in_vrs, k, ptr, nvals)
-            else:
-                st = self._set_in(inst, self._in_vrs, k, ptr)
-            if st > 1:
-                raise self._error(f"setting inputs returned status {st}")
-        self._in_dirty = False
+        if self._in_dirty:
+            self._transfer(self._set_in, self._in_vrs, self._in_ptrs, "setting inputs")
+            self._in_dirty = False
 
     def _read_outputs(self) -> None:
-        kout = len(self._out_vrs)
-        nvals = kout * self._m
-        for inst, ptr in zip(self._instances, self._out_ptrs):
-            if self._fmi3:
-                st = self._get_out(inst, self._out_vrs, kout, ptr, nvals)
-            else:
-                st = self._get_out(inst, self._out_vrs, kout, ptr)
+        self._transfer(self._get_out, self._out_vrs, self._out_ptrs, "reading outputs")
+
+    def _transfer(self, fn, vrs, ptrs, what: str) -> None:
+        """Call Set/GetFloat64 (FMI 3) or Set/GetReal (FMI 2) once per instance."""
+        nvals = len(vrs) * self._m
+        for inst, ptr in zip(self._instances, ptrs):
+            st = fn(inst, vrs, len(vrs), ptr, nvals) if self._fmi3 else fn(inst, vrs, len(vrs), ptr)
             if st > 1:
-                raise self._error(f"reading outputs returned status {st}")
+                raise self._error(f"{what} returned status {st}")
 
     def _field_out(self, field: str) -> np.ndarray:
         fields = [f for f in OUTPUT_UNITS if f in self._vars]
