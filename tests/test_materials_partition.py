@@ -1,0 +1,65 @@
+"""Material data and heat-partition laws (DESIGN.md sections 2, 3, 6)."""
+
+import numpy as np
+import pytest
+
+from components.friction import stribeck
+from components.materials import AL6061_T6, C18100, SODA_LIME_GLASS, effective_modulus
+from components.partition import blok_jaeger, effusivity, eq21, split_flux
+
+L_SX = 10e-3  # slider length along the motion (m), DESIGN.md section 3
+
+
+def test_contact_modulus_al_on_c18100():
+    assert effective_modulus(AL6061_T6, C18100) == pytest.approx(49.3e9, rel=2e-3)
+
+
+def test_effusivity_split_al_on_copper_is_0378():
+    a = effusivity(AL6061_T6.effusivity, C18100.effusivity)
+    assert a == pytest.approx(0.378, abs=5e-4)
+
+
+def test_eq21_limits():
+    k_s, kap = AL6061_T6.k, AL6061_T6.diffusivity
+    for base in (C18100, SODA_LIME_GLASS):
+        assert eq21(0.0, k_s, kap, base.k, L_SX) == pytest.approx(k_s / (k_s + base.k), rel=1e-15)
+        assert eq21(1e12, k_s, kap, base.k, L_SX) == pytest.approx(1.0, abs=1e-5)
+    speeds = np.linspace(0, 50, 101)
+    assert np.all(np.diff(eq21(speeds, k_s, kap, C18100.k, L_SX)) > 0)  # monotone in |v|
+    assert eq21(-0.3, k_s, kap, C18100.k, L_SX) == eq21(0.3, k_s, kap, C18100.k, L_SX)
+
+
+def test_blok_jaeger_limits():
+    a = blok_jaeger(np.array([0.0, 1e-3, 1.0, 1e4]), AL6061_T6.k, C18100.k, C18100.diffusivity,
+                    L_SX)
+    assert a[0] == 1.0 and np.all(np.diff(a) < 0) and a[-1] < 0.01
+
+
+@pytest.mark.parametrize("with_glass", [False, True])
+def test_partitioned_fluxes_integrate_to_frictional_power(with_glass):
+    """Base material under each point (glass strip in |x| <= 6 mm when present)."""
+    x = np.linspace(-5e-3, 5e-3, 201) + 3.7e-3  # slider points at offset X = 3.7 mm
+    glass = with_glass & (np.abs(x) <= 6e-3)
+    k_b = np.where(glass, SODA_LIME_GLASS.k, C18100.k)
+    rng = np.random.default_rng(1)
+    p = rng.uniform(0, 120e6, x.size)
+    v = 0.0157 * np.ones_like(x)
+    mu = stribeck(v)
+    q = mu * p * np.abs(v)
+    a = eq21(v, AL6061_T6.k, AL6061_T6.diffusivity, k_b, L_SX)
+    q_s, q_b = split_flux(q, a)
+    w = np.full(x.size, x[1] - x[0])
+    w[[0, -1]] /= 2  # trapezoid weights along the interface (m)
+    total = np.dot(w, q)
+    assert abs(np.dot(w, q_s) + np.dot(w, q_b) - total) <= 1e-12 * total
+    assert np.all((a > 0) & (a < 1))
+    if with_glass:  # the insulating glass sends nearly all the heat into the slider
+        assert a[glass].min() > 0.99 and a[~glass].max() < 0.5
+
+
+def test_stribeck_forms():
+    assert stribeck(0.0) == pytest.approx(0.30)
+    assert stribeck(0.0, form="as-printed") == pytest.approx(0.20)
+    assert stribeck(1.0) == pytest.approx(0.25 + 0.05 * np.exp(-100) + 0.001)
+    with pytest.raises(ValueError, match="friction form"):
+        stribeck(0.1, form="printed")
