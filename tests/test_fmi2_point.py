@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from components.wear_fmu import FmuError, WearFmuComponent
+from tests.contract_suite import check_declares_ports, check_save_step_restore_step
 from tests.fmi2_point import VARIABLE_MAP, build_point_fmu
 
 N = 7
@@ -94,34 +95,17 @@ def test_agrees_with_fmi3_array_fmu(point_fmu):
 
 
 def test_save_step_restore_step_is_bit_identical(point_fmu):
+    """The shared contract suite, on the scalar FMI 2.0 path (n instances)."""
     comp = point_component(point_fmu)
     try:
         comp.set_inputs(inputs(0))
         comp.initialize(0.0)
-        t = 0.0
-        for k in range(3):
-            comp.set_inputs(inputs(k))
-            comp.do_step(t, DT)
-            t += DT
-        saved = comp.get_outputs()
-        token = comp.save_state()
-        comp.set_inputs(inputs(3))
-        comp.do_step(t, DT)
-        first = comp.get_outputs()
-        assert np.any(first["h"] != saved["h"])
-        comp.restore_state(token)
-        # a different step in between must not leak into the restored state
-        comp.set_inputs(inputs(7))
-        comp.do_step(t, 2 * DT)
-        comp.restore_state(token)
-        assert np.array_equal(comp.get_outputs()["h"], saved["h"])
-        comp.set_inputs(inputs(3))
-        comp.do_step(t, DT)
-        second = comp.get_outputs()
-        assert np.array_equal(first["h"], second["h"])
-        assert np.array_equal(first["hdot"], second["hdot"])
-        comp.release_state(token)
-        assert token["fmu"] == []
+        check_declares_ports(comp)
+        check_save_step_restore_step(comp, lambda c, k: c.set_inputs(inputs(k)), dt=DT)
+        with pytest.raises(FmuError, match="released"):
+            token = comp.save_state()
+            comp.release_state(token)
+            comp.restore_state(token)
     finally:
         comp.terminate()
 
