@@ -66,3 +66,66 @@ class Component(Protocol):
 
     def terminate(self) -> None:
         """Release every resource; the component cannot be used afterwards."""
+
+
+class StateToken:
+    """Rollback token of a native component: copies of its state arrays, owned by one component."""
+
+    __slots__ = ("owner", "values")
+
+    def __init__(self, owner: str, values: Mapping[str, Any]):
+        self.owner = owner
+        self.values = {k: np.array(v, copy=True) for k, v in values.items()}
+
+    def load(self, owner: str) -> dict[str, np.ndarray]:
+        """Copies of the saved arrays; refuses a released token or another component's."""
+        if self.values is None:
+            raise ComponentError(f"{owner}: restore_state: the state token was released")
+        if self.owner != owner:
+            raise ComponentError(f"{owner}: restore_state: the token belongs to {self.owner}")
+        return {k: v.copy() for k, v in self.values.items()}
+
+    def release(self) -> None:
+        """Free the saved arrays."""
+        self.values = None
+
+
+class NativeComponent:
+    """Shared plumbing of the in-process components: validated array inputs and rollback.
+
+    Subclasses keep their inputs in ``self._in`` (name -> array of the declared shape) and their
+    whole state in ``self._state`` (name -> array, with ``t`` the time reached, s).
+    """
+
+    name: str
+    _in: dict[str, np.ndarray]
+    _state: dict[str, np.ndarray]
+    supports_rollback = True
+
+    def set_inputs(self, values: Mapping[str, np.ndarray]) -> None:
+        """Set inputs by port name; refuses unknown names, wrong shapes and non-finite values."""
+        for key, value in values.items():
+            if key not in self._in:
+                raise ComponentError(f"{self.name}: no input named {key!r} (has {sorted(self._in)})")
+            arr = np.asarray(value, dtype=float).reshape(-1)
+            if arr.shape != self._in[key].shape:
+                raise ComponentError(f"{self.name}: input {key!r} has shape {arr.shape}, "
+                                     f"expected {self._in[key].shape}")
+            if not np.all(np.isfinite(arr)):
+                bad = int(np.flatnonzero(~np.isfinite(arr))[0])
+                raise ComponentError(f"{self.name}: input {key!r}[{bad}] = {arr[bad]} is not finite")
+            self._in[key] = arr.copy()
+
+    def save_state(self) -> StateToken:
+        return StateToken(self.name, self._state)
+
+    def restore_state(self, token: StateToken) -> None:
+        self._state = token.load(self.name)
+        self.t = float(self._state["t"][0])
+
+    def release_state(self, token: StateToken) -> None:
+        token.release()
+
+    def _check_step(self, dt: float) -> None:
+        if not dt > 0:
+            raise ComponentError(f"{self.name}: step size dt = {dt} s must be > 0")

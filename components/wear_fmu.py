@@ -29,7 +29,7 @@ import ctypes
 import os
 import shutil
 from collections import deque
-from ctypes import POINTER, byref, c_bool, c_double, c_size_t, c_uint, c_uint64, c_void_p
+from ctypes import POINTER, byref, c_bool, c_double, c_uint, c_uint64, c_void_p
 from pathlib import Path
 from typing import Any, Mapping
 
