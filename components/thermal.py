@@ -1,0 +1,265 @@
+"""Thermal component: transient heat conduction in slider and base (paper Eq. 17).
+
+Each body solves ``rho c dT/dt = div(k grad T)`` on its own mesh with linear
+elements, insulated everywhere except the contact surface, where it receives
+its share of the frictional flux ``q = mu p |v|`` (Eq. 19) split by the
+partition factor ``a`` (Eqs. 20-21): ``q_s = a q`` into the slider,
+``q_b = (1 - a) q`` into the base. The master supplies ``p, mu, v`` on the
+slider's contact nodes and the sliding offset ``X``; ``a`` is evaluated per
+slider node with the base material under it (glass or copper), and the base's
+share is mapped onto the base's contact nodes conservatively, so
+``Q_s + Q_b = integral of mu p |v|`` to round-off.
+
+Time schemes: ``implicit-euler`` (order 1) and ``bdf2`` (order 2, variable
+step, started by one implicit-Euler step). The operator ``c0 M + dt K`` is
+factorised once per mesh and step size and reused (a small cache serves the
+step cuts of the master). Inputs set before ``do_step`` are the end-of-window
+values (both schemes are implicit).
+
+ALE hook: ``move_mesh`` puts a body on new node positions with a mesh velocity
+``w``; the non-conservative ALE form ``M dT/dt - C(w) T + K T = F`` with
+``C_ij = integral of rho c (w . grad phi_j) phi_i`` is then solved.
+
+Units: T in K, q in W/m^2, heat rates per unit depth in W/m (2D).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections import OrderedDict
+from typing import Mapping
+
+import numpy as np
+
+from . import partition as partition_laws
+from .contract import ComponentError, NativeComponent, Port
+from .fe import (Factorization, boundary_weights, contact_nodes, element_field, element_materials,
+                 scalar_basis)
+from .interface import InterfaceMap
+from .materials import Material
+
+SCHEMES = ("implicit-euler", "bdf2")
+
+
+class HeatBody:
+    """Linear conduction ``M dT/dt + (K - C) T = F`` on one body; F on the contact nodes.
+
+    materials: one Material per element.
+    """
+
+    def __init__(self, mesh, materials: list[Material], boundary: str = "contact"):
+        self.mesh = mesh
+        self.materials = materials
+        self.nodes = contact_nodes(mesh, boundary)
+        self.boundary = boundary
+        self._cache: OrderedDict[tuple[float, float], Factorization] = OrderedDict()
+        self.assemble(mesh.p, None)
+
+    def assemble(self, coords: np.ndarray, velocity: np.ndarray | None) -> None:
+        """(Re)assemble M, K (and the ALE term C for nodal mesh velocity ``velocity``, m/s) on ``coords``."""
+        from skfem import BilinearForm
+        from skfem.helpers import dot, grad
+
+        mesh = dataclasses.replace(self.mesh, doflocs=np.asarray(coords, dtype=float))
+        self.mesh = mesh
+        basis = scalar_basis(mesh)
+        k = element_field(basis, self.materials, lambda m: m.k)
+        rho_c = element_field(basis, self.materials, lambda m: m.rho * m.c)
+        self.K = BilinearForm(lambda u, v, w: w.k * dot(grad(u), grad(v))).assemble(basis, k=k)
+        self.M = BilinearForm(lambda u, v, w: w.rc * u * v).assemble(basis, rc=rho_c)
+        if velocity is not None:
+            dim = mesh.p.shape[0]
+            comps = {f"w{i}": basis.interpolate(np.asarray(velocity[i], dtype=float))
+                     for i in range(dim)}
+
+            def convection(u, v, w):
+                return w.rc * sum(w[f"w{i}"] * u.grad[i] for i in range(dim)) * v
+
+            self.K = self.K - BilinearForm(convection).assemble(basis, rc=rho_c, **comps)
+        self.weights = boundary_weights(mesh, self.nodes, self.boundary)
+        self._cache.clear()
+
+    def operator(self, c0: float, dt: float) -> Factorization:
+        """Factorisation of ``c0 M + dt K``, cached per (c0, dt)."""
+        key = (round(c0, 12), dt)
+        if key not in self._cache:
+            self._cache[key] = Factorization((c0 * self.M + dt * self.K).tocsc())
+            while len(self._cache) > 4:
+                self._cache.popitem(last=False)
+        self._cache.move_to_end(key)
+        return self._cache[key]
+
+    def step(self, T: np.ndarray, T_prev: np.ndarray | None, dt: float, dt_prev: float,
+             contact_load: np.ndarray) -> np.ndarray:
+        """Temperature after one step of ``dt`` (s).
+
+        T_prev None ⇒ implicit Euler, else variable-step BDF2 with ratio dt/dt_prev.
+        contact_load: nodal heat rate into the contact nodes (W/m in 2D).
+        """
+        if T_prev is None:
+            c0, hist = 1.0, T
+        else:
+            om = dt / dt_prev
+            c0 = (1.0 + 2.0 * om) / (1.0 + om)
+            hist = (1.0 + om) * T - (om * om / (1.0 + om)) * T_prev
+        rhs = self.M @ hist
+        rhs[self.nodes] += dt * contact_load
+        return self.operator(c0, dt).solve(rhs)
+
+    def stored_heat(self, T: np.ndarray, T0: float) -> float:
+        """Heat stored above T0: integral of rho c (T - T0) (J/m in 2D)."""
+        return float(np.sum(self.M @ (T - T0)))
+
+
+class ThermalComponent(NativeComponent):
+    """Both bodies' conduction, coupled through the partitioned frictional flux.
+
+    slider_mesh, base_mesh: meshes with a ``contact`` boundary (geometry.build_meshes).
+    base_regions: subdomain name -> Material (e.g. ``{"glass": SODA_LIME_GLASS}``); the rest of
+    the base is ``base_material``. partition: ``eq21`` | ``blok-jaeger`` | ``effusivity``.
+    fields: also output the full nodal fields ``T_slider_field``, ``T_base_field``.
+    """
+
+
+    def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
+                 base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
+                 scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
+                 name: str = "thermal"):
+        if partition not in partition_laws.LAWS:
+            raise ValueError(f"partition {partition!r}; expected one of {partition_laws.LAWS}")
+        if scheme not in SCHEMES:
+            raise ValueError(f"thermal scheme {scheme!r}; expected one of {SCHEMES}")
+        if not T0 > 0:
+            raise ValueError(f"initial temperature T0 = {T0} K must be > 0")
+        self.name, self.partition, self.scheme, self.T0 = name, partition, scheme, float(T0)
+        self.slider_material = slider_material
+        self.slider = HeatBody(slider_mesh, [slider_material] * slider_mesh.t.shape[1])
+        base_mats = element_materials(base_mesh, base_regions or {}, base_material)
+        self.base = HeatBody(base_mesh, base_mats)
+        self._surface_x, self._surface_mat = _surface_materials(base_mesh, base_mats)
+        self._surface_props = np.array([[m.k, m.diffusivity, m.effusivity] for m in self._surface_mat]).T
+        self._under_key = None
+        xs = slider_mesh.p[0, self.slider.nodes]
+        self.slider_x, self.base_x = xs, base_mesh.p[0, self.base.nodes]
+        self.slider_length = float(np.ptp(xs))
+        ns, nb = xs.size, self.base_x.size
+        self.inputs = (
+            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
+            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
+            Port("v", "slider.contact", (ns,), "m/s", "slip speed (sign ignored)"),
+            Port("X", "slider", (1,), "m", "offset of the slider frame along the base"),
+        )
+        outs = [
+            Port("T_slider", "slider.contact", (ns,), "K", "slider contact temperature"),
+            Port("T_base", "base.contact", (nb,), "K", "base contact temperature"),
+            Port("a", "slider.contact", (ns,), "1", "fraction of the flux into the slider"),
+            Port("heat_slider", "slider", (1,), "W/m", "heat rate into the slider"),
+            Port("heat_base", "base", (1,), "W/m", "heat rate into the base"),
+            Port("heat_friction", "interface", (1,), "W/m", "frictional power integral of mu p |v|"),
+        ]
+        if fields:
+            outs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
+                     Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
+        self.outputs = tuple(outs)
+        self._in = {"p": np.zeros(ns), "mu": np.zeros(ns), "v": np.zeros(ns), "X": np.zeros(1)}
+        self.initialize(0.0)
+
+    # -- contract -------------------------------------------------------------------------
+    def initialize(self, t0: float) -> None:
+        self.t = float(t0)
+        self._state = {
+            "Ts": np.full(self.slider.mesh.p.shape[1], self.T0),
+            "Tb": np.full(self.base.mesh.p.shape[1], self.T0),
+            "Ts_prev": np.zeros(0), "Tb_prev": np.zeros(0), "dt_prev": np.zeros(1),
+            "t": np.array([self.t]), "a": np.zeros(self.slider_x.size), "heat": np.zeros(3),
+        }
+
+    def do_step(self, t: float, dt: float) -> None:
+        self._check_step(dt)
+        s = self._state
+        load_s, load_b, a, q_total = self.contact_loads()
+        bdf2 = self.scheme == "bdf2" and s["Ts_prev"].size > 0
+        Ts = self.slider.step(s["Ts"], s["Ts_prev"] if bdf2 else None, dt, s["dt_prev"][0], load_s)
+        Tb = self.base.step(s["Tb"], s["Tb_prev"] if bdf2 else None, dt, s["dt_prev"][0], load_b)
+        if not (np.all(np.isfinite(Ts)) and np.all(np.isfinite(Tb))):
+            raise ComponentError(f"{self.name}: temperature became non-finite at t = {t + dt} s")
+        s.update(Ts_prev=s["Ts"], Tb_prev=s["Tb"], Ts=Ts, Tb=Tb, dt_prev=np.array([dt]),
+                 t=np.array([t + dt]), a=a, heat=np.array([load_s.sum(), load_b.sum(), q_total]))
+        self.t = t + dt
+
+    def get_outputs(self) -> dict[str, np.ndarray]:
+        s = self._state
+        out = {"T_slider": s["Ts"][self.slider.nodes], "T_base": s["Tb"][self.base.nodes],
+               "a": s["a"].copy(), "heat_slider": s["heat"][:1].copy(),
+               "heat_base": s["heat"][1:2].copy(), "heat_friction": s["heat"][2:].copy()}
+        if any(p.name == "T_slider_field" for p in self.outputs):
+            out["T_slider_field"] = s["Ts"].copy()
+            out["T_base_field"] = s["Tb"].copy()
+        return out
+
+    def terminate(self) -> None:
+        self.slider._cache.clear()
+        self.base._cache.clear()
+
+    # -- physics --------------------------------------------------------------------------
+    def partition_factor(self, v: np.ndarray, X: float) -> np.ndarray:
+        """Fraction ``a`` of the flux into the slider at each slider contact node (DESIGN.md 2)."""
+        under = self._under(X)[1]
+        k_b = self._surface_props[0, under]
+        s = self.slider_material
+        if self.partition == "eq21":
+            return partition_laws.eq21(v, s.k, s.diffusivity, k_b, self.slider_length)
+        if self.partition == "blok-jaeger":
+            kappa_b = self._surface_props[1, under]
+            return partition_laws.blok_jaeger(v, s.k, k_b, kappa_b, self.slider_length)
+        return partition_laws.effusivity(s.effusivity, self._surface_props[2, under])
+
+    def base_material_under(self, x: np.ndarray) -> list[Material]:
+        """Base material of the surface facet under each point x (m, base frame)."""
+        return [self._surface_mat[i] for i in self._facet_under(x)]
+
+    def _facet_under(self, x: np.ndarray) -> np.ndarray:
+        return np.clip(np.searchsorted(self._surface_x, x, side="right") - 1, 0,
+                       len(self._surface_mat) - 1)
+
+    def _under(self, X: float) -> tuple[InterfaceMap, np.ndarray]:
+        """Interface map and base surface facet under every slider node at offset X (cached)."""
+        if self._under_key != X:
+            self._under_key = X
+            self._under_value = (InterfaceMap(self.base_x, self.slider_x, X),
+                                 self._facet_under(self.slider_x + X))
+        return self._under_value
+
+    def contact_loads(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+        """Nodal heat rates (W/m) into slider and base contact nodes, a, and total frictional power."""
+        p, mu, v, X = (self._in[k] for k in ("p", "mu", "v", "X"))
+        q = mu * np.maximum(p, 0.0) * np.abs(v)
+        a = self.partition_factor(v, X[0])
+        power = self.slider.weights * q
+        to_slider = a * power
+        to_base = self._under(X[0])[0].to_base(power - to_slider)
+        return to_slider, to_base, a, float(power.sum())
+
+    def stored_heat(self) -> tuple[float, float]:
+        """Heat stored above T0 in slider and base (J/m)."""
+        s = self._state
+        return self.slider.stored_heat(s["Ts"], self.T0), self.base.stored_heat(s["Tb"], self.T0)
+
+    def move_mesh(self, body: str, coords: np.ndarray, velocity: np.ndarray | None = None) -> None:
+        """ALE hook: put ``body`` (``slider``/``base``) on node positions ``coords`` (m) moving at
+        ``velocity`` (m/s, nodal); operators are re-assembled and re-factorised on the next step."""
+        target = {"slider": self.slider, "base": self.base}.get(body)
+        if target is None:
+            raise ValueError(f"move_mesh: body {body!r}; expected 'slider' or 'base'")
+        if np.shape(coords) != target.mesh.p.shape:
+            raise ValueError(f"move_mesh: coords shape {np.shape(coords)}, expected {target.mesh.p.shape}")
+        target.assemble(coords, velocity)
+
+
+def _surface_materials(mesh, materials: list[Material]):
+    """Left ends (m) and materials of the contact facets, sorted by x."""
+    facets = mesh.boundaries["contact"]
+    elements = mesh.f2t[0, facets]
+    left = mesh.p[0, mesh.facets[:, facets]].min(axis=0)
+    order = np.argsort(left)
+    return left[order], [materials[e] for e in elements[order]]
