@@ -1,0 +1,448 @@
+"""Structural component: thermoelastic slider and base with penalty contact and Stribeck friction.
+
+Each body solves small-strain ``div sigma = 0``, ``sigma = C:eps - beta (T - T0) I``,
+``beta = E alpha / (1 - 2 nu)`` (paper Eqs. 15-16), plane strain in 2D, with
+linear elements on its own mesh. The base's bottom is fixed; the slider's top
+is fixed *in the slider frame*, which moves rigidly: vertically by ``Y(t)``
+(approach, then press) and along the base by ``X(t)`` (reciprocation), see
+:class:`Kinematics`. Sliding (mm) is large against deformation (µm), so
+the contact search maps the slider's contact node at ``x`` to the base surface
+at ``x + X(t)`` (:mod:`components.interface`).
+
+Contact (DESIGN.md section 2): penalty ``p = eps_N <-g>`` at the slider's
+contact nodes with the gap
+``g = Y + g0(x) + h_s + h_b(x + X) + u_y^s - u_y^b(x + X)``,
+so both recessions open the gap; friction ``tau = -s mu(|V|) p`` on the slider
+(``s``: the sign of the sliding speed ``V = dX/dt``, regularised for
+``|V| < v_reg`` by :func:`friction_direction`) and the opposite on the base.
+
+Solution on the interface: each body's stiffness is factorised once per mesh
+and condensed onto its contact DOFs (compliance by multi-RHS back-solves of
+the one factorisation, using symmetry to load the normal DOFs only). A step
+then costs one back-solve per body for the thermal load and a small dense
+semi-smooth Newton solve for ``p``. Displacement and von Mises fields are
+reconstructed only on request (:meth:`StructuralComponent.fields`).
+
+Units: m, Pa, N/m (forces per unit depth in 2D), K, s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from . import friction as friction_laws
+from .contract import ComponentError, NativeComponent, Port
+from .fe import Factorization, boundary_weights, contact_nodes, element_field, element_materials
+from .interface import InterfaceMap
+from .materials import Material, effective_modulus
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Prescribed rigid motion of the slider frame (DESIGN.md section 3), SI units.
+
+    ``Y(t)``: height of the slider's undeformed contact surface above the base's;
+    it falls smoothly (cubic smoothstep) from ``gap0`` to ``-press_depth`` over
+    ``[0, t_press]``. ``X(t) = amplitude sin(2 pi frequency (t - t_slide))`` for
+    ``t >= t_slide``, 0 before.
+    """
+
+    gap0: float = 1e-3
+    press_depth: float = 5e-6
+    t_press: float = 0.5
+    t_slide: float = 1.5
+    amplitude: float = 5e-3
+    frequency: float = 0.5
+
+    def __post_init__(self):
+        for key in ("gap0", "t_press", "frequency"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"loading.{key} = {getattr(self, key)} must be > 0")
+        if not self.t_slide >= self.t_press:
+            raise ValueError(f"loading.t_slide = {self.t_slide} s must be >= t_press = {self.t_press} s")
+        if self.amplitude < 0 or self.press_depth < 0:
+            raise ValueError("loading.amplitude and loading.press_depth must be >= 0")
+
+    def Y(self, t: float) -> float:
+        """Vertical offset (m) of the slider frame."""
+        tau = min(max(t / self.t_press, 0.0), 1.0)
+        return (self.gap0 + self.press_depth) * (1.0 - tau * tau * (3.0 - 2.0 * tau)) - self.press_depth
+
+    def X(self, t: float) -> float:
+        """Sliding offset (m) of the slider frame along the base."""
+        if t < self.t_slide:
+            return 0.0
+        return self.amplitude * math.sin(2.0 * math.pi * self.frequency * (t - self.t_slide))
+
+    def V(self, t: float) -> float:
+        """Sliding speed dX/dt (m/s)."""
+        if t < self.t_slide:
+            return 0.0
+        w = 2.0 * math.pi * self.frequency
+        return self.amplitude * w * math.cos(w * (t - self.t_slide))
+
+
+def friction_direction(V: float, v_reg: float) -> float:
+    """Regularised sign of the sliding speed V (m/s): exactly +-1 for |V| >= v_reg, and the C1 cubic
+    ``r (3 - r^2) / 2`` of ``r = V / v_reg`` below, so friction vanishes smoothly at a reversal."""
+    r = V / v_reg
+    return math.copysign(1.0, r) if abs(r) >= 1.0 else 0.5 * r * (3.0 - r * r)
+
+
+class ElasticBody:
+    """Linear thermoelasticity of one body, condensed onto its contact nodes.
+
+    materials: one Material per element. constraints: boundary name -> displacement components
+    held at zero there (``{"bottom": (0, 1)}`` clamps; ``{"left": (0,)}`` is a roller).
+    Interface ordering: ``[u_x of the contact nodes..., u_y of the contact nodes...]``.
+    thermal_operator_bytes: largest size of the dense operator from nodal temperatures to the
+    contact nodes' normal displacement; within it, the thermal strain costs a dense product per
+    step instead of a back-solve (0 disables it).
+    """
+
+    def __init__(self, mesh, materials: list[Material], constraints: Mapping[str, tuple[int, ...]],
+                 T0: float, boundary: str = "contact", thermal_operator_bytes: float = 256e6):
+        from skfem import Basis, BilinearForm, ElementVector
+        from skfem.helpers import ddot, div, eye, sym_grad, trace
+
+        from .fe import _scalar_element
+
+        self.mesh, self.materials, self.T0 = mesh, materials, float(T0)
+        self.sbasis = Basis(mesh, _scalar_element(mesh), intorder=2)
+        self.vbasis = Basis(mesh, ElementVector(_scalar_element(mesh)), intorder=2)
+        lam = element_field(self.vbasis, materials, lambda m: m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu)))
+        mu = element_field(self.vbasis, materials, lambda m: m.E / (2 * (1 + m.nu)))
+        beta = element_field(self.vbasis, materials, lambda m: m.E * m.alpha / (1 - 2 * m.nu))
+        self._lam, self._mu, self._beta = lam, mu, beta
+        dim = mesh.p.shape[0]
+
+        def stiffness(u, v, w):
+            e = sym_grad(u)
+            return ddot(2.0 * w.mu * e + w.lam * eye(trace(e), dim), sym_grad(v))
+
+        self.K = BilinearForm(stiffness).assemble(self.vbasis, lam=lam, mu=mu).tocsr()
+        # thermal load per unit temperature rise: (B dT)_i = integral of beta dT div(v_i)
+        self.B = BilinearForm(lambda u, v, w: w.beta * u * div(v)).assemble(
+            self.sbasis, self.vbasis, beta=beta).tocsr()
+        fixed_dofs = []
+        for boundary_name, comps in constraints.items():
+            if boundary_name not in mesh.boundaries:
+                raise ValueError(f"mesh has no boundary named {boundary_name!r} "
+                                 f"(has {sorted(mesh.boundaries)})")
+            nodes = np.unique(mesh.facets[:, mesh.boundaries[boundary_name]])
+            fixed_dofs += [self.vbasis.nodal_dofs[c, nodes] for c in comps]
+        self.fixed = np.unique(np.concatenate(fixed_dofs))
+        self.free = np.setdiff1d(np.arange(self.K.shape[0]), self.fixed)
+        self.factor = Factorization(self.K[self.free][:, self.free].tocsc())
+        self.nodes = contact_nodes(mesh, boundary)
+        self.weights = boundary_weights(mesh, self.nodes, boundary)
+        self.dofs = self.vbasis.nodal_dofs[:, self.nodes].ravel()  # x-DOFs then y-DOFs
+        pos = np.full(self.K.shape[0], -1)
+        pos[self.free] = np.arange(self.free.size)
+        self._free_pos = pos[self.dofs]  # -1 where a contact DOF is also constrained
+        self._normal_free = self._free_pos[self.nodes.size:] >= 0
+        self._B_free = self.B[self.free]
+        self._thermal_bytes = thermal_operator_bytes
+        self.compliance = self._condense()
+
+    def _condense(self) -> np.ndarray:
+        """Dense compliance (m/(N/m)) of the contact DOFs: u_c = C f_c.
+
+        Loads only the normal (y) DOFs; by symmetry ``C[y, :] = C[:, y]^T``. The blocks between
+        tangential DOFs are not needed for the gap and are left NaN.
+        """
+        nc, dim = self.nodes.size, self.mesh.p.shape[0]
+        pos = self._free_pos
+        normal = np.arange(nc, 2 * nc)
+        loaded = normal[pos[normal] >= 0]
+        rhs = np.zeros((self.free.size, loaded.size))
+        rhs[pos[loaded], np.arange(loaded.size)] = 1.0
+        solved = self.factor.solve(rhs)
+        # by symmetry of K, the normal contact displacement under the thermal load B dT is
+        # solved^T B_free dT: keep that operator when it fits the budget
+        size = 8.0 * loaded.size * self.mesh.p.shape[1]
+        self.thermal_operator = ((self._B_free.T @ solved).T.copy()
+                                 if size <= self._thermal_bytes else None)
+        cols = np.zeros((dim * nc, nc))  # C[:, y]; constrained DOFs do not move
+        cols[np.ix_(pos >= 0, loaded - nc)] = solved[pos[pos >= 0]]
+        C = np.full((dim * nc, dim * nc), np.nan)
+        C[:, normal] = cols
+        C[normal, :] = cols.T
+        return C
+
+    def thermal_load(self, T: np.ndarray | None) -> np.ndarray:
+        """Nodal force vector (N/m) of the thermal strain for nodal temperatures T (K)."""
+        if T is None:
+            return np.zeros(self.K.shape[0])
+        return self.B @ (np.asarray(T, dtype=float) - self.T0)
+
+    def thermal_normal_displacement(self, T: np.ndarray | None) -> np.ndarray:
+        """Normal (y) displacement (m) of the contact nodes from the thermal strain alone, for
+        nodal temperatures T (K): a dense product with the condensed thermal operator, or one
+        back-solve where that operator is over its memory budget."""
+        un = np.zeros(self.nodes.size)
+        if T is None:
+            return un
+        dT = np.asarray(T, dtype=float) - self.T0
+        if self.thermal_operator is not None:
+            un[self._normal_free] = self.thermal_operator @ dT
+        else:
+            x = self.factor.solve(self._B_free @ dT)
+            un[self._normal_free] = x[self._free_pos[self.nodes.size:][self._normal_free]]
+        return un
+
+    def displacement(self, f: np.ndarray) -> np.ndarray:
+        """Full displacement (m) under the nodal force vector f (clamped DOFs zero): one back-solve."""
+        u = np.zeros(self.K.shape[0])
+        u[self.free] = self.factor.solve(f[self.free])
+        return u
+
+    def reaction(self, u: np.ndarray, f: np.ndarray) -> np.ndarray:
+        """Total reaction force (N/m), per component, on the constrained DOFs for displacement u
+        under the applied nodal forces f."""
+        r = np.zeros(self.K.shape[0])
+        r[self.fixed] = (self.K @ u - f)[self.fixed]
+        return r[self.vbasis.nodal_dofs].sum(axis=1)
+
+    def contact_force_vector(self, Fx: np.ndarray, Fy: np.ndarray) -> np.ndarray:
+        """Global force vector from nodal contact forces (N/m) on the contact nodes."""
+        f = np.zeros(self.K.shape[0])
+        nc = self.nodes.size
+        f[self.dofs[:nc]] = Fx
+        f[self.dofs[nc:]] = Fy
+        return f
+
+    def stress(self, u: np.ndarray, T: np.ndarray | None) -> dict[str, np.ndarray]:
+        """Nodal stresses (Pa) by lumped L2 projection: components and von Mises.
+
+        Plane strain adds ``sigma_zz = lambda tr(eps) - beta dT``.
+        """
+        from skfem import LinearForm
+
+        grad = self.vbasis.interpolate(u).grad
+        dT = 0.0 if T is None else np.asarray(self.sbasis.interpolate(np.asarray(T) - self.T0))
+        dim = self.mesh.p.shape[0]
+        eps = 0.5 * (grad + np.swapaxes(grad, 0, 1))
+        tr = sum(eps[i, i] for i in range(dim))
+        sig = 2.0 * self._mu * eps
+        for i in range(dim):
+            sig[i, i] += self._lam * tr - self._beta * dT
+        full = np.zeros((3, 3) + tr.shape)
+        full[:dim, :dim] = sig
+        if dim == 2:
+            full[2, 2] = self._lam * tr - self._beta * dT
+        dev = full - np.trace(full)[None, None] / 3.0 * np.eye(3)[:, :, None, None]
+        vm = np.sqrt(1.5 * np.einsum("ij...,ij...->...", dev, dev))
+        lumped = LinearForm(lambda v, w: v).assemble(self.sbasis)
+
+        def project(field):
+            return LinearForm(lambda v, w: w.f * v).assemble(self.sbasis, f=field) / lumped
+
+        out = {f"sigma_{n}": project(full[i, i]) for i, n in enumerate(("xx", "yy", "zz"))}
+        out["sigma_xy"] = project(full[0, 1])
+        out["von_mises"] = project(vm)
+        return out
+
+
+class StructuralComponent(NativeComponent):
+    """Slider and base, thermoelastic, in penalty contact with Stribeck friction.
+
+    friction: keyword arguments of :func:`components.friction.stribeck` (``mu_stat``, ``mu_dyn``,
+    ``alpha_f``, ``a_s``, ``form``). penalty_factor: ``eps_N = penalty_factor E* / l_e``.
+    v_reg: regularisation speed (m/s) of the friction direction at V = 0.
+    crown_radius: radius (m) of a cylindrical slider surface (initial gap ``x^2/(2R)``), None = flat.
+    normal_load: if given (N/m), the vertical offset Y is solved for so that the contact force is
+    this load (load control) instead of following ``kinematics.Y``.
+    thermal_strain: declare the inputs ``T_slider_field``/``T_base_field`` (nodal, K).
+    thermal_operator_bytes: memory budget per body of the condensed thermal-strain operator
+    (see :class:`ElasticBody`); 0 makes every step back-solve the thermal load instead.
+    """
+
+    def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
+                 base_regions: Mapping[str, Material] | None = None,
+                 kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
+                 penalty_factor: float = 50.0, v_reg: float = 1e-4,
+                 crown_radius: float | None = None, normal_load: float | None = None,
+                 thermal_strain: bool = True, T0: float = 293.15,
+                 thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
+                 name: str = "structural"):
+        if not penalty_factor > 0:
+            raise ValueError(f"contact.penalty_factor = {penalty_factor} must be > 0")
+        if not v_reg > 0:
+            raise ValueError(f"friction.v_reg = {v_reg} m/s must be > 0")
+        if crown_radius is not None and not crown_radius > 0:
+            raise ValueError(f"crown_radius = {crown_radius} m must be > 0")
+        self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
+        self.friction = dict(friction or {})
+        friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
+        self.normal_load, self.newton_tol, self.thermal_strain = normal_load, newton_tol, thermal_strain
+        self.slider = ElasticBody(slider_mesh, [slider_material] * slider_mesh.t.shape[1],
+                                  {"top": (0, 1)}, T0,
+                                  thermal_operator_bytes=thermal_operator_bytes)
+        base_mats = element_materials(base_mesh, base_regions or {}, base_material)
+        self.base = ElasticBody(base_mesh, base_mats, {"bottom": (0, 1)}, T0,
+                                thermal_operator_bytes=thermal_operator_bytes)
+        self.slider_x = slider_mesh.p[0, self.slider.nodes]
+        self.base_x = base_mesh.p[0, self.base.nodes]
+        self.profile = (np.zeros_like(self.slider_x) if crown_radius is None
+                        else self.slider_x ** 2 / (2.0 * crown_radius))
+        self.element_length = float(np.min(np.diff(self.slider_x)))
+        self.penalty = penalty_factor * effective_modulus(slider_material, base_material) \
+            / self.element_length
+        ns, nb = self.slider_x.size, self.base_x.size
+        self.inputs = [Port("h_slider", "slider.contact", (ns,), "m", "slider recession"),
+                       Port("h_base", "base.contact", (nb,), "m", "base recession")]
+        if thermal_strain:
+            self.inputs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
+                            Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
+        self.inputs = tuple(self.inputs)
+        self.outputs = (
+            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
+            Port("tau", "slider.contact", (ns,), "Pa", "shear traction on the slider along x"),
+            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
+            Port("v", "slider.contact", (ns,), "m/s", "slip speed |V|"),
+            Port("gap", "slider.contact", (ns,), "m", "normal gap (negative: penetration)"),
+            Port("p_base", "base.contact", (nb,), "Pa", "contact pressure on the base"),
+            Port("tau_base", "base.contact", (nb,), "Pa", "shear traction on the base along x"),
+            Port("v_base", "base.contact", (nb,), "m/s", "slip speed where the base is loaded"),
+            Port("mu_base", "base.contact", (nb,), "1", "friction coefficient on the base"),
+            Port("X", "slider", (1,), "m", "sliding offset of the slider frame"),
+            Port("Y", "slider", (1,), "m", "vertical offset of the slider frame"),
+            Port("normal_force", "slider", (1,), "N/m", "integral of p"),
+            Port("tangential_force", "slider", (1,), "N/m", "integral of tau"),
+        )
+        self._operator_key = None
+        self._in = {p.name: np.zeros(p.shape) if not p.name.startswith("T_") else
+                    np.full(p.shape, float(T0)) for p in self.inputs}
+        self.initialize(0.0)
+
+    # -- contract -------------------------------------------------------------------------
+    def initialize(self, t0: float) -> None:
+        self.t = float(t0)
+        ns, nb = self.slider_x.size, self.base_x.size
+        self._state = {"t": np.array([self.t]), "p": np.zeros(ns), "tau": np.zeros(ns),
+                       "mu": np.zeros(ns), "v": np.zeros(ns), "gap": np.zeros(ns),
+                       "p_base": np.zeros(nb), "tau_base": np.zeros(nb), "v_base": np.zeros(nb),
+                       "mu_base": np.zeros(nb), "X": np.zeros(1), "Y": np.zeros(1),
+                       "normal_force": np.zeros(1), "tangential_force": np.zeros(1),
+                       "newton_iterations": np.zeros(1)}
+
+    def do_step(self, t: float, dt: float) -> None:
+        self._check_step(dt)
+        self._state.update(self.solve(t + dt))
+        self.t = t + dt
+
+    def get_outputs(self) -> dict[str, np.ndarray]:
+        return {p.name: self._state[p.name].copy() for p in self.outputs}
+
+    def terminate(self) -> None:
+        self.slider.factor = self.base.factor = None
+
+    # -- contact --------------------------------------------------------------------------
+    def _temperatures(self):
+        if not self.thermal_strain:
+            return None, None
+        return self._in["T_slider_field"], self._in["T_base_field"]
+
+    def solve(self, t: float) -> dict[str, np.ndarray]:
+        """Contact state at time t (s) for the current inputs."""
+        k = self.kinematics
+        X, V = k.X(t), k.V(t)
+        ns, nb = self.slider_x.size, self.base_x.size
+        m, A, gx, mu, sign = self._contact_operator(X, V)
+        Ts, Tb = self._temperatures()
+        us_th = self.slider.thermal_normal_displacement(Ts)
+        ub_th = self.base.thermal_normal_displacement(Tb)
+        speed = abs(V)
+        w = self.slider.weights
+        g_rigid = (self.profile + self._in["h_slider"] + m.to_slider(self._in["h_base"])
+                   + us_th - m.to_slider(ub_th))
+        Y = k.Y(t)
+        p, Y, its = self._newton(A, g_rigid, Y, self._state["p"])
+        gap = g_rigid + Y + A @ p
+        Fx, Fy = gx * p, w * p
+        base_Fx, base_Fy = -m.to_base(Fx), -m.to_base(Fy)
+        wb = self.base.weights
+        loaded = base_Fy < 0
+        return {"t": np.array([t]), "p": p, "tau": -sign * mu * p, "mu": np.full(ns, mu),
+                "v": np.full(ns, speed), "gap": gap, "p_base": -base_Fy / wb,
+                "tau_base": base_Fx / wb, "v_base": np.where(loaded, speed, 0.0),
+                "mu_base": np.full(nb, mu), "X": np.array([X]), "Y": np.array([Y]),
+                "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()]),
+                "newton_iterations": np.array([its])}
+
+    def _contact_operator(self, X: float, V: float):
+        """Interface map, gap-per-pressure matrix A (m/Pa), friction weights and coefficient at
+        offset X (m) and sliding speed V (m/s); cached, since every iteration of a window reuses it."""
+        if self._operator_key == (X, V):
+            return self._operator
+        ns, nb = self.slider_x.size, self.base_x.size
+        m = InterfaceMap(self.base_x, self.slider_x, X)
+        mu = float(friction_laws.stribeck(abs(V), **self.friction))
+        sign = friction_direction(V, self.v_reg)
+        w = self.slider.weights
+        gx = -sign * mu * w  # x-force on the slider per unit pressure (N/m per Pa); y: w
+        Cs, Cb, P = self.slider.compliance, self.base.compliance, m.P
+        # slider: u_y = C_s[y, x] gx p + C_s[y, y] w p; base: loaded by -P^T (slider forces),
+        # its y-displacement read back at the slider points, so the gap gains P C_b[y, .] P^T.
+        A = Cs[ns:, :ns] * gx + Cs[ns:, ns:] * w
+        A += (P @ (P @ Cb[nb:, :nb].T).T) * gx + (P @ (P @ Cb[nb:, nb:].T).T) * w
+        self._operator_key = (X, V)
+        self._operator = (m, A, gx, mu, sign)
+        return self._operator
+
+    def _newton(self, A: np.ndarray, g_rigid: np.ndarray, Y: float, p0: np.ndarray):
+        """Semi-smooth Newton (primal-dual active set) for ``p = eps <-(g_rigid + Y + A p)>``.
+
+        On a fixed active set the problem is linear, so each iteration solves it exactly there;
+        it has converged when the gaps of the result reproduce the active set. Under load control
+        Y is an unknown too, with ``sum(w p) = normal_load``. Returns (p, Y, iterations).
+        """
+        eps, w, load = self.penalty, self.slider.weights, self.normal_load
+        if load is not None:  # warm start, else the penetration carrying the load rigidly
+            Y = self._state["Y"][0] if np.any(p0 > 0) else -np.min(g_rigid) - load / (eps * w.sum())
+        active = (g_rigid + Y + A @ p0) < 0
+        for it in range(1, 101):
+            if load is not None and not active.any():
+                active[np.argmin(g_rigid + Y)] = True
+            idx = np.flatnonzero(active)
+            J = eps * A[np.ix_(idx, idx)]
+            J[np.diag_indices_from(J)] += 1.0
+            p = np.zeros_like(g_rigid)
+            if load is not None:  # unknowns (p_A, Y)
+                J = np.block([[J, np.full((idx.size, 1), eps)], [w[None, idx], np.zeros((1, 1))]])
+                sol = np.linalg.solve(J, np.append(-eps * g_rigid[idx], load))
+                p[idx], Y = sol[:-1], sol[-1]
+            elif idx.size:
+                p[idx] = np.linalg.solve(J, -eps * (g_rigid[idx] + Y))
+            now_active = (g_rigid + Y + A @ p) < 0
+            if np.array_equal(now_active, active):
+                return p, Y, it
+            active = now_active
+        raise ComponentError(f"{self.name}: contact Newton did not converge in 100 iterations "
+                             "(the active set keeps changing)")
+
+    def fields(self) -> dict[str, np.ndarray]:
+        """Full fields for the last solved state (snapshots): displacements (m, shape (dim, nodes)),
+        nodal stresses and von Mises (Pa) of both bodies, and each body's total reaction force (N/m)
+        on its constrained boundary (``reaction_slider``: slider top, ``reaction_base``: base bottom)."""
+        s = self._state
+        m = InterfaceMap(self.base_x, self.slider_x, s["X"][0])
+        w = self.slider.weights
+        Fx, Fy = s["tau"] * w, s["p"] * w
+        Ts, Tb = self._temperatures()
+        out = {}
+        for name, body, fx, fy, T in (
+                ("slider", self.slider, Fx, Fy, Ts),
+                ("base", self.base, -m.to_base(Fx), -m.to_base(Fy), Tb)):
+            f = body.contact_force_vector(fx, fy) + body.thermal_load(T)
+            u = body.displacement(f)
+            out[f"u_{name}"] = u[body.vbasis.nodal_dofs]
+            for key, value in body.stress(u, T).items():
+                out[f"{key}_{name}"] = value
+            out[f"reaction_{name}"] = body.reaction(u, f)
+        return out
