@@ -32,6 +32,7 @@ test-slow: fmus
 
 bench: fmus
 	$(BIN)/python benchmarks/bench_fmu.py --out docs/benchmarks.md
+	$(BIN)/python benchmarks/bench_fe.py --out docs/benchmarks.md
 
 clean:
 	rm -rf build results
