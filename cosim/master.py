@@ -1,0 +1,387 @@
+"""The master algorithm: time windows, fixed-point coupling iterations, rollback.
+
+Components sit in an ordered list of :class:`Stage` objects; each declares the
+fields it reads and writes in a shared field store (name -> array, SI units).
+Per window ``[t, t + dt]`` the master saves every component's state, then:
+
+- ``gauss-seidel``: runs the stages in order, each reading the newest fields;
+  the fields read *before* they are written in the sweep (the back edges, e.g.
+  temperature and recession into the structural solve) form the coupling
+  vector ``x``, iterated as ``x -> H(x)`` with the chosen acceleration;
+- ``jacobi``: every stage reads the previous iterate; ``x`` holds every field
+  that one stage writes and another reads;
+- ``explicit``: one Gauss-Seidel pass with the back edges lagged by a window,
+  no iteration (for comparison; it can go unstable on stiff coupling).
+
+Before every iteration but the first, all components are restored to the
+window start. A window converges when, for every field of ``x``,
+``max|H - x| <= rtol max|H| + atol`` (``atol`` per field group: p, T, h, ...).
+A window that does not converge within ``max_iterations`` is restored, its
+step halved and retried; below ``dt_min`` the run stops with a
+:class:`CouplingError` naming the window and the unconverged fields. Nothing
+is ever accepted unconverged.
+
+Time is kept on an integer tick clock (``tick`` seconds per tick, default 1 µs),
+so windows add up without drift; windows end exactly on the events (press,
+slide start, snapshots, end). With ``adaptive``, the step follows an error
+estimate: the difference between the linear predictor of ``x`` and its
+converged value, ``err = max|x - x_pred| / (error_tol max|x| + atol)``; a window
+with ``err > 1`` is rejected, and the next step is ``dt * clip(0.9 / sqrt(err), 0.2, 2)``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Protocol, Sequence
+
+import numpy as np
+
+from components.contract import Component, ComponentError
+
+from . import acceleration as accel
+
+SCHEMES = ("gauss-seidel", "jacobi", "explicit")
+Fields = dict[str, np.ndarray]
+
+
+class CouplingError(RuntimeError):
+    """The coupling cannot go on (a window failed to converge down to dt_min, or a component failed)."""
+
+
+@dataclass
+class Stage:
+    """One component in the coupling loop.
+
+    reads/writes: field names. gather(fields) -> the component's inputs; scatter(outputs) -> fields.
+    """
+
+    component: Component
+    reads: tuple[str, ...]
+    writes: tuple[str, ...]
+    gather: Callable[[Mapping[str, np.ndarray]], dict]
+    scatter: Callable[[dict], dict]
+
+    @property
+    def name(self) -> str:
+        return self.component.name
+
+
+@dataclass
+class Settings:
+    """Coupling settings (scenario section ``coupling``), SI units."""
+
+    dt: float = 0.01
+    scheme: str = "gauss-seidel"
+    acceleration: str = "iqn-ils"
+    relaxation: float = 0.5
+    reuse: int = 8
+    qr_filter: float = 1e-8
+    rtol: float = 1e-6
+    atol: Mapping[str, float] = field(default_factory=dict)  # per field group
+    max_iterations: int = 30
+    dt_min: float = 1e-5
+    dt_max: float = 0.05
+    adaptive: bool = False
+    error_tol: float = 1e-3
+    tick: float = 1e-6
+
+    def __post_init__(self):
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"coupling.scheme = {self.scheme!r}; expected one of {SCHEMES}")
+        if not 0 < self.dt_min <= self.dt <= self.dt_max:
+            raise ValueError(f"coupling: need 0 < dt_min <= dt <= dt_max, got {self.dt_min}, "
+                             f"{self.dt}, {self.dt_max} s")
+        if self.dt_min < self.tick:
+            raise ValueError(f"coupling.dt_min = {self.dt_min} s is below the clock tick {self.tick} s")
+        if self.max_iterations < 1:
+            raise ValueError(f"coupling.max_iterations = {self.max_iterations} must be >= 1")
+
+
+class Observer(Protocol):
+    """Receives the run's progress: ``start`` before the first window, ``window`` after each
+    accepted one, ``finish`` after the last."""
+
+    def start(self, master: "Master") -> None: ...
+
+    def window(self, master: "Master", record: "Window") -> None: ...
+
+    def finish(self, master: "Master") -> None: ...
+
+
+@dataclass
+class Window:
+    """What one accepted window cost and how it converged."""
+
+    t: float
+    dt: float
+    iterations: int
+    residuals: list[dict[str, float]]  # per iteration: group -> max relative residual
+    rejected: int  # attempts rejected before this one (no convergence or error estimate)
+    error_estimate: float
+    seconds: float
+
+
+class Master:
+    """Runs ``stages`` (and ``post_stages`` once per accepted window) from t0 to t_end."""
+
+    def __init__(self, stages: Sequence[Stage], fields: Fields, groups: Mapping[str, str],
+                 settings: Settings, post_stages: Sequence[Stage] = (),
+                 events: Sequence[float] = (), observers: Sequence[Observer] = ()):
+        self.stages, self.post_stages = list(stages), list(post_stages)
+        self.fields = {k: np.array(v, dtype=float) for k, v in fields.items()}
+        self.groups, self.settings, self.observers = dict(groups), settings, list(observers)
+        self._per_second = round(1.0 / settings.tick)
+        if abs(self._per_second * settings.tick - 1.0) > 1e-12:
+            raise ValueError(f"clock tick {settings.tick} s must be 1/N s for an integer N")
+        self.events = sorted(self._ticks(e) for e in events)
+        writer = {}
+        for i, st in enumerate(self.stages):
+            for f in st.writes:
+                if f in writer:
+                    raise ValueError(f"field {f!r} is written by {self.stages[writer[f]].name} "
+                                     f"and {st.name}")
+                writer[f] = i
+        for st in self.stages + self.post_stages:
+            missing = [f for f in st.reads if f not in self.fields and f not in writer]
+            if missing:
+                raise ValueError(f"{st.name} reads {missing}, which nothing provides")
+        if settings.scheme == "jacobi":
+            self.coupled = sorted({f for st in self.stages for f in st.reads if f in writer})
+            self._lagged = [set(st.reads) & set(self.coupled) for st in self.stages]
+        else:
+            self._lagged = [{f for f in st.reads if writer.get(f, -1) >= i}
+                            for i, st in enumerate(self.stages)]
+            self.coupled = sorted(set().union(*self._lagged)) if self._lagged else []
+        for f in self.coupled:
+            if self.groups.get(f) is None:
+                raise ValueError(f"coupled field {f!r} has no convergence group")
+        self.acceleration = accel.make(settings.acceleration, settings.relaxation, settings.reuse,
+                                       settings.qr_filter)
+        self.timings = {st.name: 0.0 for st in self.stages + self.post_stages}
+        self.timings.update(acceleration=0.0, rollback=0.0, observers=0.0)
+        self.windows: list[Window] = []
+        self.rejected = 0
+        self._history: list[tuple[float, np.ndarray]] = []  # (dt, converged x) of the last windows
+
+    # -- clock ----------------------------------------------------------------------------
+    def _seconds(self, ticks: int) -> float:
+        return ticks / self._per_second
+
+    def _ticks(self, seconds: float) -> int:
+        ticks = round(seconds * self._per_second)
+        if abs(ticks - seconds * self._per_second) > 1e-6:
+            raise ValueError(f"time {seconds} s is not a whole number of clock ticks "
+                             f"({self.settings.tick} s)")
+        return ticks
+
+    def _plan(self, tick: int, dt_ticks: int, end: int) -> int:
+        """Length (ticks) of the next window: equal windows up to the next event."""
+        target = min([e for e in self.events if e > tick] + [end])
+        remaining = target - tick
+        n = max(1, math.ceil(remaining / dt_ticks - 1e-9))
+        return remaining // n
+
+    # -- run ------------------------------------------------------------------------------
+    def run(self, t0: float, t_end: float) -> None:
+        s = self.settings
+        tick, end = self._ticks(t0), self._ticks(t_end)
+        for st in self.stages + self.post_stages:
+            st.component.initialize(t0)
+        for obs in self.observers:
+            obs.start(self)
+        dt_ticks = self._ticks(s.dt)
+        min_ticks, max_ticks = max(1, self._ticks(s.dt_min)), self._ticks(s.dt_max)
+        rejected_here = 0
+        while tick < end:
+            n = self._plan(tick, dt_ticks, end)
+            t, dt = self._seconds(tick), self._seconds(n)
+            started = time.perf_counter()
+            ok, iterations, residuals, err = self._window(t, dt)
+            if not ok:
+                self.rejected += 1
+                rejected_here += 1
+                reset = getattr(self.acceleration, "reset", None)
+                if reset is not None:  # past windows' differences belong to another step size
+                    reset()
+                if s.adaptive and math.isfinite(err):
+                    new = int(n * min(0.5, max(0.2, 0.9 / math.sqrt(err))))
+                else:
+                    new = n // 2
+                if new < min_ticks:
+                    raise CouplingError(self._failure(t, dt, residuals, err))
+                dt_ticks = new
+                continue
+            self.windows.append(Window(t, dt, iterations, residuals, rejected_here, err,
+                                       time.perf_counter() - started))
+            rejected_here = 0
+            tick += n
+            with self._timer("observers"):
+                for obs in self.observers:
+                    obs.window(self, self.windows[-1])
+            if s.adaptive and math.isfinite(err):
+                grow = min(2.0, max(0.2, 0.9 / math.sqrt(max(err, 1e-12))))
+                dt_ticks = min(max_ticks, max(min_ticks, int(n * grow)))
+            else:
+                dt_ticks = min(self._ticks(s.dt), 2 * dt_ticks)  # recover after a cut
+        for obs in self.observers:
+            obs.finish(self)
+
+    def _window(self, t: float, dt: float):
+        """Iterate one window and commit it if accepted.
+
+        Returns (accepted, iterations, residual history, error estimate). A window that is not
+        accepted leaves every component and field as it was at the window start.
+        """
+        s = self.settings
+        comps = [st.component for st in self.stages + self.post_stages]
+        tokens = [c.save_state() for c in comps]
+        start = {k: v.copy() for k, v in self.fields.items()}
+        explicit = s.scheme == "explicit"
+        x_pred = self._vector() if explicit else self._predict(dt)
+        x, scale = x_pred.copy(), self._scale()
+        self.acceleration.start_window()
+        residuals: list[dict[str, float]] = []
+        accepted, err = False, math.inf
+        try:
+            for it in range(1, (1 if explicit else s.max_iterations) + 1):
+                if it > 1:
+                    with self._timer("rollback"):
+                        for c, tok in zip(comps[:len(self.stages)], tokens):
+                            c.restore_state(tok)
+                self._sweep(t, dt, x)
+                H = self._vector()
+                res, done = self._measure(x, H)
+                residuals.append(res)
+                if explicit or done:
+                    err = self._error(H, x_pred) if len(self._history) == 2 else math.inf
+                    if s.adaptive and math.isfinite(err) and err > 1.0:  # inf: no estimate yet
+                        return False, it, residuals, err
+                    self._commit(t, dt)
+                    self.acceleration.end_window()
+                    self._history = (self._history + [(dt, H)])[-2:]
+                    accepted = True
+                    return True, it, residuals, err
+                with self._timer("acceleration"):
+                    x = self.acceleration.next(x / scale, H / scale) * scale
+            return False, s.max_iterations, residuals, err
+        except ComponentError as exc:
+            residuals.append({"error": math.nan})
+            self._last_error = f"{type(exc).__name__}: {exc}"
+            return False, len(residuals), residuals, err
+        finally:
+            if not accepted:
+                with self._timer("rollback"):
+                    for c, tok in zip(comps, tokens):
+                        c.restore_state(tok)
+                self.fields = start
+            for c, tok in zip(comps, tokens):
+                c.release_state(tok)
+
+    def _sweep(self, t: float, dt: float, x: np.ndarray) -> None:
+        """One pass over the stages; the lagged fields are read from the iterate x."""
+        iterate = self._unpack(x)
+        start = dict(self.fields)
+        for i, st in enumerate(self.stages):
+            view = start if self.settings.scheme == "jacobi" else self.fields
+            if self._lagged[i]:
+                view = {**view, **{f: iterate[f] for f in self._lagged[i]}}
+            self._run_stage(st, view, t, dt)
+
+    def _run_stage(self, st: Stage, view: Mapping[str, np.ndarray], t: float, dt: float) -> None:
+        with self._timer(st.name):
+            st.component.set_inputs(st.gather(view))
+            st.component.do_step(t, dt)
+            self.fields.update(st.scatter(st.component.get_outputs()))
+
+    def _commit(self, t: float, dt: float) -> None:
+        for st in self.post_stages:
+            self._run_stage(st, self.fields, t, dt)
+
+    # -- the coupling vector --------------------------------------------------------------
+    def _vector(self) -> np.ndarray:
+        if not self.coupled:
+            return np.zeros(0)
+        return np.concatenate([np.ravel(self.fields[f]) for f in self.coupled])
+
+    def _unpack(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        out, i = {}, 0
+        for f in self.coupled:
+            n = np.size(self.fields[f])
+            out[f] = x[i:i + n].reshape(np.shape(self.fields[f]))
+            i += n
+        return out
+
+    def _predict(self, dt: float) -> np.ndarray:
+        """Linear extrapolation of x from the last two windows (constant after the first)."""
+        x = self._vector()
+        if len(self._history) < 2:
+            return x
+        (_, x_prev), (dt_prev, x_last) = self._history  # dt_prev: from x_prev to x_last
+        return x_last + (dt / dt_prev) * (x_last - x_prev)
+
+    def _scale(self) -> np.ndarray:
+        """Per-field magnitude (max |x_f|, at least the group's atol) for the scaled iteration."""
+        parts = []
+        for f in self.coupled:
+            v = np.ravel(self.fields[f])
+            size = max(float(np.max(np.abs(v))) if v.size else 0.0,
+                       self.settings.atol.get(self.groups[f], 0.0))
+            parts.append(np.full(v.size, size if size > 0 else 1.0))
+        return np.concatenate(parts) if parts else np.zeros(0)
+
+    def _measure(self, x: np.ndarray, H: np.ndarray) -> tuple[dict[str, float], bool]:
+        """Residual per group (max |H - x| / tolerance; <= 1 is converged) and whether all are."""
+        s, res, i = self.settings, {}, 0
+        for f in self.coupled:
+            n = np.size(self.fields[f])
+            r, h = np.abs(H[i:i + n] - x[i:i + n]), np.abs(H[i:i + n])
+            tol = s.rtol * (h.max() if n else 0.0) + s.atol.get(self.groups[f], 0.0)
+            value = (r.max() if n else 0.0) / tol if tol > 0 else (math.inf if r.max() > 0 else 0.0)
+            group = self.groups[f]
+            res[group] = max(res.get(group, 0.0), float(value))
+            i += n
+        return res, all(v <= 1.0 for v in res.values())
+
+    def _error(self, x: np.ndarray, x_pred: np.ndarray) -> float:
+        """Normalised predictor-corrector difference (<= 1 acceptable)."""
+        s, err, i = self.settings, 0.0, 0
+        for f in self.coupled:
+            n = np.size(self.fields[f])
+            d = np.abs(x[i:i + n] - x_pred[i:i + n]).max() if n else 0.0
+            tol = s.error_tol * (np.abs(x[i:i + n]).max() if n else 0.0) \
+                + s.atol.get(self.groups[f], 0.0)
+            err = max(err, d / tol if tol > 0 else 0.0)
+            i += n
+        return float(err)
+
+    def _failure(self, t: float, dt: float, residuals: list[dict[str, float]], err: float) -> str:
+        last = residuals[-1] if residuals else {}
+        if self.settings.adaptive and math.isfinite(err) and err > 1.0:
+            return (f"window at t = {t:.6g} s: the error estimate {err:.3g} stays above 1 even at "
+                    f"dt = {dt:.3g} s (dt_min = {self.settings.dt_min} s)")
+        if "error" in last:
+            return (f"window at t = {t:.6g} s failed down to dt = {dt:.3g} s (dt_min = "
+                    f"{self.settings.dt_min} s): {self._last_error}")
+        bad = ", ".join(f"{g}: {v:.3g}x tolerance" for g, v in last.items() if v > 1) or "none"
+        return (f"window at t = {t:.6g} s did not converge in {self.settings.max_iterations} "
+                f"iterations even at dt = {dt:.3g} s (dt_min = {self.settings.dt_min} s); "
+                f"unconverged fields: {bad}")
+
+    def _timer(self, key: str):
+        return _Timer(self.timings, key)
+
+
+class _Timer:
+    __slots__ = ("timings", "key", "t0")
+
+    def __init__(self, timings: dict, key: str):
+        self.timings, self.key = timings, key
+
+    def __enter__(self):
+        self.t0 = time.perf_counter()
+
+    def __exit__(self, *exc):
+        self.timings[self.key] += time.perf_counter() - self.t0
+        return False
