@@ -12,7 +12,8 @@ at ``x + X(t)`` (:mod:`components.interface`).
 Contact (DESIGN.md section 2): penalty ``p = eps_N <-g>`` at the slider's
 contact nodes with the gap
 ``g = Y + g0(x) + h_s + h_b(x + X) + u_y^s - u_y^b(x + X)``,
-so both recessions open the gap; friction ``tau = -s mu(|V|) p`` on the slider
+so both recessions open the gap (the part of them already moved into the
+meshes by ALE enters through the contact nodes' heights); friction ``tau = -s mu(|V|) p`` on the slider
 (``s``: the sign of the sliding speed ``V = dX/dt``, regularised for
 ``|V| < v_reg`` by :func:`friction_direction`) and the opposite on the base.
 
@@ -28,6 +29,7 @@ Units: m, Pa, N/m (forces per unit depth in 2D), K, s.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Mapping
@@ -48,7 +50,8 @@ class Kinematics:
     ``Y(t)``: height of the slider's undeformed contact surface above the base's;
     it falls smoothly (cubic smoothstep) from ``gap0`` to ``-press_depth`` over
     ``[0, t_press]``. ``X(t) = amplitude sin(2 pi frequency (t - t_slide))`` for
-    ``t >= t_slide``, 0 before.
+    ``t > t_slide``, 0 before. The speed jumps at ``t_slide``; ``V(t_slide)`` is its left
+    limit 0, so a window that ends at ``t_slide`` does not slide.
     """
 
     gap0: float = 1e-3
@@ -80,7 +83,7 @@ class Kinematics:
 
     def V(self, t: float) -> float:
         """Sliding speed dX/dt (m/s)."""
-        if t < self.t_slide:
+        if t <= self.t_slide:
             return 0.0
         w = 2.0 * math.pi * self.frequency
         return self.amplitude * w * math.cos(w * (t - self.t_slide))
@@ -112,6 +115,7 @@ class ElasticBody:
         from .fe import _scalar_element
 
         self.mesh, self.materials, self.T0 = mesh, materials, float(T0)
+        self.constraints, self.thermal_operator_bytes = dict(constraints), thermal_operator_bytes
         self.sbasis = Basis(mesh, _scalar_element(mesh), intorder=2)
         self.vbasis = Basis(mesh, ElementVector(_scalar_element(mesh)), intorder=2)
         lam = element_field(self.vbasis, materials, lambda m: m.E * m.nu / ((1 + m.nu) * (1 - 2 * m.nu)))
@@ -146,7 +150,6 @@ class ElasticBody:
         self._free_pos = pos[self.dofs]  # -1 where a contact DOF is also constrained
         self._normal_free = self._free_pos[self.nodes.size:] >= 0
         self._B_free = self.B[self.free]
-        self._thermal_bytes = thermal_operator_bytes
         self.compliance = self._condense()
 
     def _condense(self) -> np.ndarray:
@@ -166,7 +169,7 @@ class ElasticBody:
         # solved^T B_free dT: keep that operator when it fits the budget
         size = 8.0 * loaded.size * self.mesh.p.shape[1]
         self.thermal_operator = ((self._B_free.T @ solved).T.copy()
-                                 if size <= self._thermal_bytes else None)
+                                 if size <= self.thermal_operator_bytes else None)
         cols = np.zeros((dim * nc, nc))  # C[:, y]; constrained DOFs do not move
         cols[np.ix_(pos >= 0, loaded - nc)] = solved[pos[pos >= 0]]
         C = np.full((dim * nc, dim * nc), np.nan)
@@ -359,8 +362,10 @@ class StructuralComponent(NativeComponent):
         ub_th = self.base.thermal_normal_displacement(Tb)
         speed = abs(V)
         w = self.slider.weights
-        g_rigid = (self.profile + self._in["h_slider"] + m.to_slider(self._in["h_base"])
-                   + us_th - m.to_slider(ub_th))
+        # node heights carry the recession already moved into the meshes (ALE); h is the rest
+        y_s, y_b = self.slider.mesh.p[1, self.slider.nodes], self.base.mesh.p[1, self.base.nodes]
+        g_rigid = (self.profile + y_s - m.to_slider(y_b) + self._in["h_slider"]
+                   + m.to_slider(self._in["h_base"]) + us_th - m.to_slider(ub_th))
         Y = k.Y(t)
         p, Y, its = self._newton(A, g_rigid, Y, self._state["p"])
         gap = g_rigid + Y + A @ p
@@ -425,6 +430,20 @@ class StructuralComponent(NativeComponent):
             active = now_active
         raise ComponentError(f"{self.name}: contact Newton did not converge in 100 iterations "
                              "(the active set keeps changing)")
+
+    def move_mesh(self, body: str, coords: np.ndarray) -> None:
+        """ALE hook: rebuild ``body`` (``slider``/``base``) on node positions ``coords`` (m):
+        re-assembly, factorisation and condensation. The inputs ``h_slider``/``h_base`` must then
+        be the recession not yet in the mesh."""
+        old = {"slider": self.slider, "base": self.base}.get(body)
+        if old is None:
+            raise ValueError(f"move_mesh: body {body!r}; expected 'slider' or 'base'")
+        if np.shape(coords) != old.mesh.p.shape:
+            raise ValueError(f"move_mesh: coords shape {np.shape(coords)}, expected {old.mesh.p.shape}")
+        mesh = dataclasses.replace(old.mesh, doflocs=np.asarray(coords, dtype=float))
+        setattr(self, body, ElasticBody(mesh, old.materials, old.constraints, old.T0,
+                                        thermal_operator_bytes=old.thermal_operator_bytes))
+        self._operator_key = None
 
     def fields(self) -> dict[str, np.ndarray]:
         """Full fields for the last solved state (snapshots): displacements (m, shape (dim, nodes)),

@@ -1,6 +1,7 @@
 """The ``tribosim`` command line.
 
-Exit codes: 0 success; 1 a check found problems or a run failed; 2 bad usage.
+Exit codes: 0 success; 1 a check found problems or a run failed; 2 bad usage or an invalid
+scenario (the message names the file, the key and the value).
 """
 
 from __future__ import annotations
@@ -38,12 +39,63 @@ def _fmu_demo(args) -> int:
     return 0
 
 
+def _run(args) -> int:
+    from cosim.progress import Progress
+    from cosim.run import run_scenario
+    from cosim.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    out = Path(args.out)
+    observers = [] if args.quiet else [Progress(scenario.get("loading.t_end"))]
+    summary = run_scenario(scenario, out, observers)
+    if not args.quiet:
+        print(f"{summary['windows']} windows, {summary['iterations_mean']:.2f} iterations per "
+              f"window, {summary['wall_time_s']:.1f} s")
+        print(f"midpoint wear: slider {summary['midpoint_wear_slider_m'] * 1e6:.4f} um, "
+              f"base {summary['midpoint_wear_base_m'] * 1e6:.4f} um")
+        print(f"results: {out / 'results.h5'}\nsummary: {out / 'summary.json'}")
+    return 0
+
+
+def _batch(args) -> int:
+    from cosim.batch import run_batch
+
+    rows = run_batch(args.batch, args.out, workers=args.workers, scheduler=args.scheduler)
+    out = Path(args.out)
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if not args.quiet:
+        print((out / "comparison.md").read_text())
+        print(f"table:   {out / 'comparison.csv'} and {out / 'comparison.md'}\n"
+              f"figures: {out / 'midpoint_wear_histories.png'}, "
+              f"{out / 'base_midpoint_wear_by_label.png'}, {out / 'final_midpoint_wear.png'}\n"
+              f"runs:    {out}/<run>/ (results.h5, summary.json, figures)")
+    for r in failed:
+        print(f"tribosim: run {r['run']} failed: {r.get('error', '')}", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="tribosim",
         description="Wear of both bodies of a sliding contact pair, by FMI co-simulation.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run one scenario: results.h5, summary.json and figures")
+    r.add_argument("scenario", help="scenario TOML file (e.g. scenarios/reference.toml)")
+    r.add_argument("--out", required=True, help="output folder")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key by its dotted path, e.g. loading.frequency=0.3 "
+                        "(repeatable)")
+    r.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    r.set_defaults(func=_run)
+    bt = sub.add_parser("batch", help="run a batch of scenarios and compare them")
+    bt.add_argument("batch", help="batch TOML file (e.g. scenarios/paper_batch.toml)")
+    bt.add_argument("--out", required=True, help="output folder")
+    bt.add_argument("--workers", type=int, default=2, help="local worker processes (default 2)")
+    bt.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                    help="run on this Dask distributed scheduler instead of local processes")
+    bt.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    bt.set_defaults(func=_batch)
     fmu = sub.add_parser("fmu", help="build, check and demonstrate wear-law FMUs")
     fsub = fmu.add_subparsers(dest="fmu_command", required=True)
 
@@ -67,11 +119,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from components.contract import ComponentError
     from cosim.fmu_build import FmuBuildError
+    from cosim.master import CouplingError
+    from cosim.scenario import ScenarioError
 
     args = build_parser().parse_args(argv)
     try:
         return args.func(args)
-    except (ComponentError, FmuBuildError) as exc:
+    except ScenarioError as exc:
+        print(f"tribosim: error: {exc}", file=sys.stderr)
+        return 2
+    except (ComponentError, FmuBuildError, CouplingError) as exc:
         print(f"tribosim: error: {exc}", file=sys.stderr)
         return 1
 

@@ -132,17 +132,17 @@ def default_scene(glass=None, level=0, **kw):
 
 
 K = Kinematics()
-T_FORWARD = K.t_slide  # X = 0, V = +2 pi f A
+T_FORWARD = K.t_slide + 1 / K.frequency  # X = 0, V = +2 pi f A
 T_BACKWARD = K.t_slide + 1 / (2 * K.frequency)  # X = 0, V = -2 pi f A
 
 
 def test_kinematics():
     assert K.Y(0.0) == pytest.approx(K.gap0, rel=1e-15) and K.Y(K.t_press) == -K.press_depth and K.Y(5.0) == -K.press_depth
-    assert K.X(1.0) == 0.0 and K.V(1.0) == 0.0
+    assert K.X(1.0) == 0.0 and K.V(1.0) == 0.0 and K.V(K.t_slide) == 0.0 < K.V(K.t_slide + 1e-9)
     for t in (1.7, 2.9, 4.3):
         numeric = (K.X(t + 1e-6) - K.X(t - 1e-6)) / 2e-6
         assert K.V(t) == pytest.approx(numeric, rel=1e-6)
-    assert K.V(T_FORWARD) > 0 > K.V(T_BACKWARD) and abs(K.X(T_BACKWARD)) < 1e-15
+    assert K.V(T_FORWARD) > 0 > K.V(T_BACKWARD) and abs(K.X(T_BACKWARD)) < 1e-15 > abs(K.X(T_FORWARD))
     with pytest.raises(ValueError, match="loading.frequency"):
         Kinematics(frequency=0.0)
     with pytest.raises(ValueError, match="t_slide"):
