@@ -1,0 +1,194 @@
+"""Batches: a list of scenarios times a sweep of keys, run in parallel, compared in one table.
+
+A batch file (TOML) has one table ``batch``:
+
+```toml
+[batch]
+description = "..."                       # free text
+runs = [{ label = "reference", scenario = "reference.toml" },   # paths relative to this file
+        { label = "glass", scenario = "glass.toml", set = ["mesh.level=0"] }]
+set = ["mesh.level=1"]                    # overrides for every run (dotted key = TOML value)
+[batch.sweep]
+"loading.frequency" = [0.3, 0.4, 0.5]     # every run at every value (product over keys)
+```
+
+Each run gets a folder ``DIR/<label>-<key><value>...`` with what ``tribosim run`` writes.
+Every scenario is validated before anything runs. A failed run is reported (status
+``failed`` with its error) and the others complete. The comparison goes to
+``DIR/comparison.csv``, ``DIR/comparison.md`` and the figures of :mod:`cosim.compare`.
+Runs go to a local process pool (``workers``); with ``scheduler`` (a Dask distributed
+scheduler address) they go to that cluster instead.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import multiprocessing
+import os
+import time
+import tomllib
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from .scenario import ScenarioError, closest_name, load_scenario
+
+COLUMNS = (("run", "run", None), ("label", "label", None), ("status", "status", None),
+           ("midpoint_wear_slider_um", "midpoint_wear_slider_m", 1e6),
+           ("midpoint_wear_base_um", "midpoint_wear_base_m", 1e6),
+           ("max_wear_slider_um", "max_wear_slider_m", 1e6),
+           ("max_wear_base_um", "max_wear_base_m", 1e6),
+           ("max_temperature_slider_K", "max_temperature_slider_K", 1.0),
+           ("max_temperature_base_K", "max_temperature_base_K", 1.0),
+           ("iterations_mean", "iterations_mean", 1.0), ("windows", "windows", None),
+           ("wall_time_s", "wall_time_s", 1.0))
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+BATCH_KEYS = {"description", "runs", "set", "sweep"}
+RUN_KEYS = {"label", "scenario", "set"}
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of a batch: its folder name, label, scenario file, overrides and sweep values."""
+
+    name: str
+    label: str
+    scenario: Path
+    overrides: tuple[str, ...]
+    sweep: tuple[tuple[str, object], ...]
+
+
+def _error(path: Path, key: str, value, expected: str) -> ScenarioError:
+    return ScenarioError(f"{path}: {key} = {value!r}: {expected}")
+
+
+def load_batch(path: str | Path) -> list[Run]:
+    """The runs of a batch file, every scenario validated (ScenarioError names file and key)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"{path}: batch file not found")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: TOML syntax error: {exc}") from None
+    if set(data) != {"batch"}:
+        raise _error(path, "top level", sorted(data), "a batch file has exactly one table [batch]")
+    batch = data["batch"]
+    for key in batch:
+        if key not in BATCH_KEYS:
+            hint = closest_name(key, BATCH_KEYS)
+            raise _error(path, f"batch.{key}", batch[key],
+                         "unknown key" + (f"; did you mean batch.{hint}?" if hint else ""))
+    common = _strings(path, "batch.set", batch.get("set", []))
+    sweep = batch.get("sweep", {})
+    if not isinstance(sweep, dict) or not all(isinstance(v, list) and v for v in sweep.values()):
+        raise _error(path, "batch.sweep", sweep, "a table of dotted keys to non-empty lists")
+    entries = batch.get("runs")
+    if not isinstance(entries, list) or not entries:
+        raise _error(path, "batch.runs", entries, "a non-empty list of {label, scenario} tables")
+    runs, labels = [], set()
+    for i, entry in enumerate(entries):
+        where = f"batch.runs[{i}]"
+        if not isinstance(entry, dict) or not {"label", "scenario"} <= set(entry) \
+                or set(entry) - RUN_KEYS:
+            raise _error(path, where, entry, "a table with label, scenario and optionally set")
+        label = entry["label"]
+        if not isinstance(label, str) or not label.replace("_", "").replace("-", "").isalnum() \
+                or label in labels:
+            raise _error(path, f"{where}.label", label, "a unique name of letters, digits, - and _")
+        labels.add(label)
+        scenario = (path.parent / entry["scenario"]).resolve()
+        own = _strings(path, f"{where}.set", entry.get("set", []))
+        for values in itertools.product(*sweep.values()):
+            pairs = tuple(zip(sweep, values))
+            overrides = tuple(common + own + [f"{k}={_toml(v)}" for k, v in pairs])
+            name = "-".join([label] + [f"{k.rsplit('.', 1)[-1]}{v}" for k, v in pairs])
+            runs.append(Run(name, label, scenario, overrides, pairs))
+    for run in runs:  # validate everything before anything runs
+        load_scenario(run.scenario, run.overrides)
+    return runs
+
+
+def _strings(path: Path, key: str, value) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
+        raise _error(path, key, value, 'a list of "dotted.key=value" strings')
+    return list(value)
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def execute(run: Run, out: str) -> dict:
+    """Run one batch member in this process; never raises (a failure is a summary)."""
+    from .run import run_scenario
+
+    started = time.perf_counter()
+    try:
+        summary = run_scenario(load_scenario(run.scenario, run.overrides), Path(out) / run.name)
+    except Exception as exc:  # noqa: BLE001 -- reported per run, the batch goes on
+        summary = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
+                   "wall_time_s": time.perf_counter() - started}
+    return {"run": run.name, "label": run.label, **dict(run.sweep), **summary}
+
+
+def run_batch(path: str | Path, out: str | Path, workers: int = 2,
+              scheduler: str | None = None) -> list[dict]:
+    """Run every member of the batch file ``path`` into ``out``; returns their summaries."""
+    runs = load_batch(path)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if scheduler:
+        from distributed import Client
+
+        with Client(scheduler) as client:
+            futures = [client.submit(execute, run, str(out), pure=False) for run in runs]
+            rows = client.gather(futures)
+    elif workers <= 1:
+        rows = [execute(run, str(out)) for run in runs]
+    else:
+        # one BLAS thread per worker process: the workers already fill the cores
+        for var in THREAD_VARIABLES:
+            os.environ.setdefault(var, "1")
+        context = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+            rows = list(pool.map(execute, runs, itertools.repeat(str(out))))
+    write_comparison(rows, runs, out)
+    return rows
+
+
+def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:
+    """comparison.csv, comparison.md and the comparison figures."""
+    sweep_keys = list(dict(runs[0].sweep)) if runs else []
+    header = ["run", "label", *sweep_keys] + [c for c, _, _ in COLUMNS[2:]] + ["error"]
+
+    def cell(row, column, key, factor):
+        value = row.get(key)
+        if value is None or factor is None or row.get("status") != "ok":
+            return value if value is not None else ""
+        return value * factor
+
+    table = [[row.get(k, "") for k in ["run", "label", *sweep_keys]]
+             + [cell(row, *c) for c in COLUMNS[2:]] + [row.get("error", "")] for row in rows]
+    with open(out / "comparison.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(table)
+    lines = ["| " + " | ".join(header[:-1]) + " |", "|" + "---|" * (len(header) - 1)]
+    for row, values in zip(rows, table):
+        text = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in values[:-1]]
+        lines.append("| " + " | ".join(text) + " |")
+    failed = [row for row in rows if row.get("status") != "ok"]
+    lines += ["", *(f"- **{row['run']} failed**: {row.get('error', '')}" for row in failed)]
+    (out / "comparison.md").write_text("\n".join(lines).rstrip() + "\n")
+    ok = [row for row in rows if row.get("status") == "ok"]
+    if ok:
+        from .compare import comparison_figures
+
+        comparison_figures(ok, sweep_keys, out)

@@ -1,0 +1,88 @@
+"""Comparison figures of a batch, drawn from each run's ``results.h5``.
+
+- ``midpoint_wear_histories.png``: slider and base midpoint recession against time, one line
+  per run (colour: the first sweep value, line style: the label);
+- ``base_midpoint_wear_by_label.png``: base midpoint recession per label (e.g. with and
+  without glass), one panel per value of the first sweep key;
+- ``final_midpoint_wear.png``: final midpoint recession of each body, grouped by sweep value.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .figures import _pyplot, _save
+
+STYLES = ("-", "--", ":", "-.")
+
+
+def _history(folder: Path) -> dict[str, np.ndarray]:
+    import h5py
+
+    with h5py.File(folder / "results.h5", "r") as f:
+        return {"t": f["windows/t"][:], "slider": f["midpoint/h_slider"][:],
+                "base": f["midpoint/h_base"][:]}
+
+
+def _unit(key: str | None) -> str:
+    """' <unit>' of a scenario key for axis text (Hz for 1/s), '' if none or dimensionless."""
+    from .scenario import SCHEMA
+
+    unit = next((k.unit for k in SCHEMA if k.path == key), "")
+    unit = {"1/s": "Hz", "1": ""}.get(unit, unit)
+    return f" {unit}" if unit else ""
+
+
+def comparison_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> list[Path]:
+    """Draw the comparison figures of the successful runs ``rows`` into ``out``."""
+    plt = _pyplot()
+    key = sweep_keys[0] if sweep_keys else None
+    labels = list(dict.fromkeys(r["label"] for r in rows))
+    values = list(dict.fromkeys(r.get(key) for r in rows))
+    colours = plt.cm.viridis(np.linspace(0.1, 0.85, max(len(values), 1)))
+    hist = {r["run"]: _history(out / r["run"]) for r in rows}
+    name = key.rsplit(".", 1)[-1] if key else ""
+    unit = _unit(key)
+    paths = []
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
+    for ax, body in zip(axes, ("slider", "base")):
+        for r in rows:
+            h = hist[r["run"]]
+            ax.plot(h["t"], 1e6 * h[body], STYLES[labels.index(r["label"]) % len(STYLES)],
+                    color=colours[values.index(r.get(key))],
+                    label=f"{r['label']}" + (f", {name} = {r.get(key)}{unit}" if key else ""))
+        ax.set(xlabel="time t (s)", ylabel="recession h (µm)", title=f"{body.capitalize()} midpoint wear")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    paths.append(_save(fig, out / "midpoint_wear_histories.png", plt))
+
+    fig, axes = plt.subplots(1, len(values), figsize=(4.2 * len(values), 3.8), squeeze=False)
+    for ax, value in zip(axes[0], values):
+        for r in (r for r in rows if r.get(key) == value):
+            h = hist[r["run"]]
+            ax.plot(h["t"], 1e6 * h["base"], STYLES[labels.index(r["label"]) % len(STYLES)],
+                    label=r["label"])
+        ax.set(xlabel="time t (s)", ylabel="base midpoint recession (µm)",
+               title=f"{name} = {value}{unit}" if key else "")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle("Base midpoint wear by label")
+    paths.append(_save(fig, out / "base_midpoint_wear_by_label.png", plt))
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    width = 0.8 / max(len(labels), 1)
+    for ax, body in zip(axes, ("slider", "base")):
+        for j, label in enumerate(labels):
+            heights = [next((1e6 * r[f"midpoint_wear_{body}_m"] for r in rows
+                             if r["label"] == label and r.get(key) == v), np.nan) for v in values]
+            ax.bar(np.arange(len(values)) + (j - (len(labels) - 1) / 2) * width, heights, width,
+                   label=label)
+        ax.set_xticks(np.arange(len(values)), [f"{name} = {v}{unit}" if key else "" for v in values])
+        ax.set(ylabel="final midpoint recession (µm)", title=f"{body.capitalize()}")
+        ax.grid(alpha=0.3, axis="y")
+        ax.legend(fontsize=8)
+    paths.append(_save(fig, out / "final_midpoint_wear.png", plt))
+    return paths
