@@ -3,7 +3,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-OUT    ?= results/demo
+OUT    ?= results/paper
 
 .PHONY: all setup fmus run test test-slow bench clean
 
@@ -20,9 +20,9 @@ setup: $(STAMP)
 fmus: $(STAMP)
 	$(BIN)/tribosim fmu build
 
-# The main job (for now: the wear-law FMU demo; see README).
+# The main job: the paper's glass vs no-glass batch on the default 2D scene.
 run: fmus
-	$(BIN)/tribosim fmu demo --out $(OUT)
+	$(BIN)/tribosim batch scenarios/paper_batch.toml --out $(OUT)
 
 test: fmus
 	$(BIN)/python -m pytest -m "not slow"
@@ -33,6 +33,7 @@ test-slow: fmus
 bench: fmus
 	$(BIN)/python benchmarks/bench_fmu.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_fe.py --out docs/benchmarks.md
+	$(BIN)/python benchmarks/bench_run.py --out docs/benchmarks.md
 
 clean:
 	rm -rf build results

@@ -222,7 +222,7 @@ def test_yield_strength_rule_error_by_default_and_floor_on_request():
 def test_parameter_errors_name_the_parameter():
     with pytest.raises(FmuError, match="has no parameter 'k_wearr'"):
         make("archard_thermal", 2, parameters={"k_wearr": 0.1})
-    with pytest.raises(FmuError, match=r"k_wear = -0.1 1 is outside \[0, 1\]"):
+    with pytest.raises(FmuError, match=r"k_wear = -0.1 1 is outside \[0, 10000\]"):
         make("archard_thermal", 2, parameters={"k_wear": -0.1})
 
 
