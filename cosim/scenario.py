@@ -281,7 +281,7 @@ def _kind(value: Any) -> str:
     return "a date/time"
 
 
-def _suggest(word: str, candidates: Iterable[str]) -> str | None:
+def closest_name(word: str, candidates: Iterable[str]) -> str | None:
     match = difflib.get_close_matches(word, list(candidates), n=1, cutoff=0.6)
     return match[0] if match else None
 
@@ -294,7 +294,7 @@ def _unknown_key(path: str) -> str:
     same = [p for p in _LEAVES if p.rpartition(".")[2] == name]  # a misplaced key
     guess = max(same, key=lambda p: len(parts & set(p.split("."))), default=None)
     if guess is None:  # a misspelt name in its section
-        near = _suggest(name, [p.rpartition(".")[2] for p in siblings])
+        near = closest_name(name, [p.rpartition(".")[2] for p in siblings])
         guess = f"{parent}.{near}".lstrip(".") if near else None
     if guess is not None:
         return f"{path}: unknown key; did you mean {guess}?"
@@ -356,7 +356,7 @@ def _check_fmu(label: str, value: str, base_dir: Path) -> tuple[str, str | None]
         if path.is_file():
             return str(path), None
         return value, f"{label} = {_toml_value(value)}: no such FMU file {path}"
-    guess = _suggest(value, laws)
+    guess = closest_name(value, laws)
     hint = f"; did you mean {_toml_value(guess)}?" if guess else ""
     return value, (f"{label} = {_toml_value(value)} is neither a shipped wear law "
                    f"({', '.join(laws)}) nor a path to an .fmu file{hint}")
@@ -373,7 +373,7 @@ def _check_leaf(key: Key, label: str, value: Any, base_dir: Path) -> tuple[Any, 
             return value, [f"{shown} has the wrong type: expected {_EXPECTED[key.type]}, "
                            f"got {_kind(value)}"]
         if key.choices and value not in key.choices:
-            guess = _suggest(value, key.choices)
+            guess = closest_name(value, key.choices)
             hint = f"; did you mean {_toml_value(guess)}?" if guess else ""
             return value, [f"{shown} is not one of the choices "
                            f"{', '.join(map(_toml_value, key.choices))}{hint}"]
