@@ -22,6 +22,7 @@ scheduler address) they go to that cluster instead.
 
 from __future__ import annotations
 
+import concurrent.futures
 import csv
 import itertools
 import json
@@ -139,28 +140,41 @@ def execute(run: Run, out: str) -> dict:
 
 
 def run_batch(path: str | Path, out: str | Path, workers: int = 2,
-              scheduler: str | None = None) -> list[dict]:
-    """Run every member of the batch file ``path`` into ``out``; returns their summaries."""
+              scheduler: str | None = None, progress=None) -> list[dict]:
+    """Run every member of the batch file ``path`` into ``out``; returns their summaries, in the
+    file's order. ``progress(done, total, row)`` is called as each run finishes."""
     runs = load_batch(path)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, dict] = {}
+
+    def finished(row: dict) -> None:
+        rows[row["run"]] = row
+        if progress is not None:
+            progress(len(rows), len(runs), row)
+
     if scheduler:
-        from distributed import Client
+        from distributed import Client, as_completed
 
         with Client(scheduler) as client:
             futures = [client.submit(execute, run, str(out), pure=False) for run in runs]
-            rows = client.gather(futures)
+            for future in as_completed(futures):
+                finished(future.result())
     elif workers <= 1:
-        rows = [execute(run, str(out)) for run in runs]
+        for run in runs:
+            finished(execute(run, str(out)))
     else:
         # one BLAS thread per worker process: the workers already fill the cores
         for var in THREAD_VARIABLES:
             os.environ.setdefault(var, "1")
         context = multiprocessing.get_context("spawn")
         with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-            rows = list(pool.map(execute, runs, itertools.repeat(str(out))))
-    write_comparison(rows, runs, out)
-    return rows
+            futures = [pool.submit(execute, run, str(out)) for run in runs]
+            for future in concurrent.futures.as_completed(futures):
+                finished(future.result())
+    ordered = [rows[run.name] for run in runs]
+    write_comparison(ordered, runs, out)
+    return ordered
 
 
 def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:

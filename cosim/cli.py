@@ -7,6 +7,7 @@ scenario (the message names the file, the key and the value).
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -44,11 +45,17 @@ def _run(args) -> int:
     from cosim.run import run_scenario
     from cosim.scenario import load_scenario
 
+    from cosim.validate import check_wear_fmus
+
     scenario = load_scenario(args.scenario, args.set)
+    check_wear_fmus(scenario)
     out = Path(args.out)
-    observers = [] if args.quiet else [Progress(scenario.get("loading.t_end"))]
+    observers = [] if args.quiet else [Progress(scenario.get("loading.t_end"),
+                                                json_lines=args.log_json)]
     summary = run_scenario(scenario, out, observers)
-    if not args.quiet:
+    if args.log_json:
+        print(json.dumps({"event": "done", "out": str(out), **summary}))
+    elif not args.quiet:
         print(f"{summary['windows']} windows, {summary['iterations_mean']:.2f} iterations per "
               f"window, {summary['wall_time_s']:.1f} s")
         print(f"midpoint wear: slider {summary['midpoint_wear_slider_m'] * 1e6:.4f} um, "
@@ -57,13 +64,29 @@ def _run(args) -> int:
     return 0
 
 
+def _validate(args) -> int:
+    from cosim.validate import validate_file
+
+    for path in args.files:
+        print(validate_file(path, args.set))
+    return 0
+
+
 def _batch(args) -> int:
     from cosim.batch import run_batch
 
-    rows = run_batch(args.batch, args.out, workers=args.workers, scheduler=args.scheduler)
+    def progress(done, total, row):
+        if not (args.quiet or args.log_json):
+            print(f"run {done}/{total} done: {row['run']} ({row.get('status')}, "
+                  f"{row.get('wall_time_s', 0.0):.1f} s)", file=sys.stderr, flush=True)
+
+    rows = run_batch(args.batch, args.out, workers=args.workers, scheduler=args.scheduler,
+                     progress=progress)
     out = Path(args.out)
     failed = [r for r in rows if r.get("status") != "ok"]
-    if not args.quiet:
+    if args.log_json:
+        print(json.dumps({"event": "done", "out": str(out), "runs": rows}))
+    elif not args.quiet:
         print((out / "comparison.md").read_text())
         print(f"table:   {out / 'comparison.csv'} and {out / 'comparison.md'}\n"
               f"figures: {out / 'midpoint_wear_histories.png'}, "
@@ -87,7 +110,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="override a scenario key by its dotted path, e.g. loading.frequency=0.3 "
                         "(repeatable)")
     r.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    r.add_argument("--log-json", action="store_true",
+                   help="progress as JSON lines on stderr, the summary as one JSON line on stdout")
     r.set_defaults(func=_run)
+    v = sub.add_parser("validate", help="check scenario or batch files without running them")
+    v.add_argument("files", nargs="+", help="scenario or batch TOML files")
+    v.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, as for run (repeatable)")
+    v.set_defaults(func=_validate)
     bt = sub.add_parser("batch", help="run a batch of scenarios and compare them")
     bt.add_argument("batch", help="batch TOML file (e.g. scenarios/paper_batch.toml)")
     bt.add_argument("--out", required=True, help="output folder")
@@ -95,6 +125,8 @@ def build_parser() -> argparse.ArgumentParser:
     bt.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="run on this Dask distributed scheduler instead of local processes")
     bt.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    bt.add_argument("--log-json", action="store_true",
+                    help="print the runs' summaries as one JSON line on stdout")
     bt.set_defaults(func=_batch)
     fmu = sub.add_parser("fmu", help="build, check and demonstrate wear-law FMUs")
     fsub = fmu.add_subparsers(dest="fmu_command", required=True)

@@ -504,26 +504,54 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
     return tree
 
 
+def _file_layers(text: str, source: str, base_dir: Path,
+                 stack: tuple[Path, ...]) -> list[tuple[dict[str, Any], str]]:
+    """The keys a file gives, after those of the file it includes (``include = "base.toml"``,
+    relative to this file): [(dotted path -> value, origin label), ...], the base first."""
+    try:
+        tree = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
+    layers: list[tuple[dict[str, Any], str]] = []
+    if "include" in tree:
+        name = tree.pop("include")
+        if not isinstance(name, str):
+            raise ScenarioError(f"{source}: include = {_toml_value(name)}: expected the path of "
+                                "a scenario file (a string)")
+        inc = (base_dir / name).resolve()
+        if inc in stack:
+            raise ScenarioError(f"{source}: include = {_toml_string(name)}: circular include of {inc}")
+        try:
+            inc_text = inc.read_text(encoding="utf-8-sig")
+        except OSError:
+            raise ScenarioError(f"{source}: include = {_toml_string(name)}: no such scenario "
+                                f"file {inc}") from None
+        for layer, origin in _file_layers(inc_text, str(inc), inc.parent, (*stack, inc)):
+            layers.append((layer, origin or f"(included from {inc}) "))
+    errors: list[str] = []
+    given: dict[str, Any] = {}
+    _flatten(tree, "", given, errors, source)
+    if errors:
+        raise ScenarioError("\n".join(errors))
+    for key, value in given.items():  # an .fmu path is relative to the (included) file naming it
+        if stack and key.endswith(".fmu") and isinstance(value, str) and value.endswith(".fmu"):
+            given[key] = str((base_dir / value).resolve())
+    return [*layers, (given, "")]
+
+
 def loads_scenario(text: str, source: str = "<string>", overrides: Iterable[str] = (),
                    base_dir: Path | None = None, path: Path | None = None) -> Scenario:
     """Validate a scenario given as TOML text (``source`` names it in messages).
 
     ``base_dir``: folder that relative ``.fmu`` paths start from (default: the current one).
     """
-    try:
-        tree = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: TOML syntax error: {exc}") from None
-    errors: list[str] = []
-    given: dict[str, Any] = {}
-    _flatten(tree, "", given, errors, source)
-    if errors:
-        raise ScenarioError("\n".join(errors))
+    base_dir = Path.cwd() if base_dir is None else base_dir
+    file_layers = _file_layers(text, source, base_dir, ())
     given_by_set: dict[str, Any] = {}
     for item in overrides:  # one layer, in order: a later --set wins
-        path, value = _parse_override(item, source)
-        given_by_set[path] = _combine(_LEAVES[path], given_by_set.get(path), value)
-    layers = ((given, ""), (given_by_set, "--set "))
+        key_path, value = _parse_override(item, source)
+        given_by_set[key_path] = _combine(_LEAVES[key_path], given_by_set.get(key_path), value)
+    layers = (*file_layers, (given_by_set, "--set "))
 
     raw: dict[str, Any] = {}
     origin: dict[str, str] = {}
@@ -541,7 +569,7 @@ def loads_scenario(text: str, source: str = "<string>", overrides: Iterable[str]
         raw[key.path] = value
 
     values: dict[str, Any] = {}
-    base_dir = Path.cwd() if base_dir is None else base_dir
+    errors: list[str] = []
     for key in SCHEMA:
         label = f"{source}: {origin[key.path]}{key.path}"
         values[key.path], errs = _check_leaf(key, label, raw[key.path], base_dir)

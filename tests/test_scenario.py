@@ -319,3 +319,33 @@ def test_schema_is_complete_and_documented():
                 "coupling.acceleration", "coupling.dt", "coupling.rtol", "physics.thermal",
                 "physics.base_wear"):
         assert key in paths  # the keys users --set (a user contract)
+
+
+def test_include_takes_a_base_scene_and_overrides_a_few_keys(tmp_path):
+    (tmp_path / "sub").mkdir()
+    base = tmp_path / "base.toml"
+    base.write_text('include = "' + str(Path("scenarios/glass.toml").resolve()) + '"\n'
+                    "[loading]\nfrequency = 0.3\n")
+    child = tmp_path / "sub" / "child.toml"
+    child.write_text('include = "../base.toml"\n[mesh]\nlevel = 0\n')
+    s = load_scenario(child, ["coupling.dt=0.02"])
+    assert s.get("physics.glass") is True  # from glass.toml
+    assert s.get("loading.frequency") == 0.3  # from base.toml
+    assert s.get("mesh.level") == 0 and s.get("coupling.dt") == 0.02
+    bad = tmp_path / "bad.toml"
+    bad.write_text('include = "base.toml"\n[loading]\nfrequency = -1.0\n')
+    with pytest.raises(ScenarioError, match=r"bad.toml: loading.frequency = -1.0"):
+        load_scenario(bad)
+    loop = tmp_path / "loop.toml"
+    loop.write_text('include = "loop.toml"\n')
+    with pytest.raises(ScenarioError, match="circular include"):
+        load_scenario(loop)
+    missing = tmp_path / "missing.toml"
+    missing.write_text('include = "nowhere.toml"\n')
+    with pytest.raises(ScenarioError, match="missing.toml: include = \"nowhere.toml\": no such"):
+        load_scenario(missing)
+
+
+def test_overrides_keep_the_scenario_path():
+    s = load_scenario("scenarios/reference.toml", ["loading.frequency=0.3"])
+    assert s.path == Path("scenarios/reference.toml")

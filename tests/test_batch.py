@@ -1,0 +1,83 @@
+"""Batches: process pool and Dask give the same numbers; failures are reported, not fatal."""
+
+import csv
+
+import pytest
+
+from cosim.batch import COLUMNS, load_batch, run_batch
+from cosim.cli import main
+from cosim.scenario import ScenarioError
+
+COARSE = ["mesh.level=0", "loading.t_end=2.0", "output.snapshots=[2.0]", "output.figures=false"]
+
+
+def batch_file(tmp_path, extra_runs="", frequencies=(0.3, 0.5)):
+    from pathlib import Path
+
+    scen = Path("scenarios").resolve()
+    text = f"""
+[batch]
+description = "test batch"
+runs = [{{ label = "reference", scenario = "{scen}/reference.toml" }},
+        {{ label = "glass", scenario = "{scen}/glass.toml" }}{extra_runs}]
+set = {COARSE!r}
+[batch.sweep]
+"loading.frequency" = {list(frequencies)!r}
+"""
+    path = tmp_path / "batch.toml"
+    path.write_text(text.replace("'", '"'))
+    return path
+
+
+def numbers(rows):
+    keys = [k for _, k, factor in COLUMNS if factor is not None and k != "wall_time_s"]
+    return {r["run"]: [r[k] for k in keys] for r in rows}
+
+
+def test_dask_local_cluster_gives_the_same_numbers_as_the_process_pool(tmp_path):
+    from distributed import LocalCluster
+
+    path = batch_file(tmp_path)
+    pool = run_batch(path, tmp_path / "pool", workers=2)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster:
+        dask = run_batch(path, tmp_path / "dask", scheduler=cluster.scheduler_address)
+    assert len(pool) == 4 and all(r["status"] == "ok" for r in pool + dask)
+    assert numbers(pool) == numbers(dask)
+    with open(tmp_path / "pool" / "comparison.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [r["run"] for r in table] == ["reference-frequency0.3", "reference-frequency0.5",
+                                         "glass-frequency0.3", "glass-frequency0.5"]
+    assert float(table[0]["midpoint_wear_slider_um"]) == pytest.approx(
+        1e6 * pool[0]["midpoint_wear_slider_m"], rel=1e-12)
+    for name in ("comparison.md", "midpoint_wear_histories.png", "base_midpoint_wear_by_label.png",
+                 "final_midpoint_wear.png"):
+        assert (tmp_path / "pool" / name).stat().st_size > 500, name
+
+
+def test_a_failed_run_is_reported_and_the_others_complete(tmp_path, capsys):
+    from pathlib import Path
+
+    broken = (',\n        { label = "broken", scenario = "'
+              + str(Path("scenarios/reference.toml").resolve())
+              + '", set = ["coupling.max_iterations=1", "coupling.dt_min=0.01"] }')
+    path = batch_file(tmp_path, broken, frequencies=(0.5,))
+    code = main(["batch", str(path), "--out", str(tmp_path / "out"), "--workers", "1", "--quiet"])
+    assert code == 1
+    assert "run broken-frequency0.5 failed" in capsys.readouterr().err
+    md = (tmp_path / "out" / "comparison.md").read_text()
+    assert "| reference-frequency0.5 | reference | 0.5 | ok |" in md
+    assert "**broken-frequency0.5 failed**" in md and "did not converge" in md
+
+
+def test_bad_batch_files_name_the_key(tmp_path):
+    path = tmp_path / "b.toml"
+    path.write_text('[batch]\nrunz = []\n')
+    with pytest.raises(ScenarioError, match="batch.runz .*did you mean batch.runs"):
+        load_batch(path)
+    path.write_text('[batch]\nruns = [{ label = "a b", scenario = "x.toml" }]\n')
+    with pytest.raises(ScenarioError, match=r"batch.runs\[0\].label = 'a b'"):
+        load_batch(path)
+    path.write_text('[batch]\nruns = [{ label = "a", scenario = "nowhere.toml" }]\n')
+    with pytest.raises(ScenarioError, match="no such scenario file"):
+        load_batch(path)
