@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= results/paper
 
-.PHONY: all setup fmus run test test-slow bench clean
+.PHONY: all setup fmus external-fmu run test test-slow bench docs clean
 
 all: run
 
@@ -19,6 +19,15 @@ setup: $(STAMP)
 
 fmus: $(STAMP)
 	$(BIN)/tribosim fmu build
+
+# An FMU we did not write with our build step (FMI 2.0, one point, its own variable names),
+# used by scenarios/laws/glass_external_fmu.toml.
+external-fmu: $(STAMP)
+	$(BIN)/python -c "from tests.fmi2_point import build_point_fmu; print(build_point_fmu('build/fmus'))"
+
+# Documentation generated from the code: the scenario keys.
+docs: $(STAMP)
+	$(BIN)/python -c "from cosim.scenario import write_scenario_docs; write_scenario_docs()"
 
 # The main job: the paper's glass vs no-glass batch on the default 2D scene.
 run: fmus

@@ -349,3 +349,11 @@ def test_include_takes_a_base_scene_and_overrides_a_few_keys(tmp_path):
 def test_overrides_keep_the_scenario_path():
     s = load_scenario("scenarios/reference.toml", ["loading.frequency=0.3"])
     assert s.path == Path("scenarios/reference.toml")
+
+
+def test_docs_scenarios_md_is_generated_from_the_schema():
+    from cosim.scenario import SCENARIO_DOCS, scenario_docs
+
+    assert SCENARIO_DOCS.read_text() == scenario_docs(), "docs/scenarios.md is stale: run make docs"
+    for key in SCHEMA:
+        assert f"`{key.path}`" in SCENARIO_DOCS.read_text()
