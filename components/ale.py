@@ -70,6 +70,14 @@ class AleMesh(NativeComponent):
         x, y = mesh.p[0, mesh.t], mesh.p[1, mesh.t]
         self._area0 = _shoelace(x, y)
         self._orientation = np.sign(self._area0)
+        # x never changes, so each element's area is linear in its nodes' y-displacements:
+        # d(area)/d(y_k) = (x_{k-1} - x_{k+1}) / 2 per vertex, summed into one nodal gradient
+        self._area_gradient = np.zeros(mesh.p.shape[1])
+        np.add.at(self._area_gradient, mesh.t,
+                  0.5 * self._orientation * (np.roll(x, 1, axis=0) - np.roll(x, -1, axis=0)))
+        # no element can invert while every displacement is below a quarter of the smallest
+        # element height (the extension is harmonic: interior displacements stay below max h)
+        self._safe_motion = 0.25 * float(np.min(np.abs(self._area0) / np.ptp(x, axis=0)))
         # contact-row elements, their contact facets' widths and the contact positions of their nodes
         facets = mesh.boundaries["contact"]
         self._row = mesh.f2t[0, facets]
@@ -88,6 +96,7 @@ class AleMesh(NativeComponent):
             Port("reassemble", body, (1,), "1", "1 when the operators need re-assembly"),
         )
         self._in = {"h": np.zeros(nc)}
+        self._heights = None  # (contact heights of the assembled mesh, element heights): a cache
         self.initialize(0.0)
 
     # -- contract -------------------------------------------------------------------------
@@ -158,10 +167,17 @@ class AleMesh(NativeComponent):
         d = np.zeros(self.mesh.p.shape[1])
         d[self.nodes] = self.sign * h
         d[self._free] = self._factor.solve(-(self._K_contact @ d[self.nodes]))
-        # x never changes, so the area change is linear in the y-displacement: exact per element
+        swept = -float(self._area_gradient @ d)
+        coords = self.mesh.p.copy()
+        coords[1] += d
+        if np.max(np.abs(d)) > self._safe_motion:
+            self._check_inversion(d, h)
+        return coords, np.array([swept, self.weights @ h])
+
+    def _check_inversion(self, d: np.ndarray, h: np.ndarray) -> None:
+        """Refuse a mesh displacement d (m) that inverts an element (area or corner Jacobian <= 0)."""
         x, y = self.mesh.p[0, self.mesh.t], self.mesh.p[1, self.mesh.t]
-        change = self._orientation * _shoelace(x, d[self.mesh.t])
-        area = self._orientation * self._area0 + change
+        area = self._orientation * (self._area0 + _shoelace(x, d[self.mesh.t]))
         # a bilinear quad is inverted where its Jacobian is not positive: check it at the corners
         y = y + d[self.mesh.t]
         dx, dy = np.roll(x, -1, axis=0) - x, np.roll(y, -1, axis=0) - y
@@ -178,20 +194,19 @@ class AleMesh(NativeComponent):
                                  f"(x = {self.mesh.p[0, self.nodes[i]]} m) inverts {self.body} "
                                  f"element {e} (area {area[e]} m^2, smallest corner Jacobian "
                                  f"{corner[:, e].min()} m^2)")
-        coords = self.mesh.p.copy()
-        coords[1] += d
-        return coords, np.array([-change.sum(), self.weights @ h])
 
     def element_heights(self) -> np.ndarray:
         """Height (m) of the assembled mesh at each contact node: the smallest mean height
         (area / width) of the contact-row elements touching it."""
-        s = self._state
-        c = s["coords_assembled"]
+        c = self._state["coords_assembled"]
+        if self._heights is not None and np.array_equal(self._heights[0], c[1, self.nodes]):
+            return self._heights[1]
         t = self.mesh.t[:, self._row]
         heights = np.abs(_shoelace(c[0, t], c[1, t])) / self._row_width
         out = np.full(self.nodes.size, np.inf)
         for ends in self._row_nodes:
             np.minimum.at(out, ends, heights)
+        self._heights = (c[1, self.nodes].copy(), out)
         return out
 
     def needs_reassembly(self) -> bool:
