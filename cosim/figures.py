@@ -2,7 +2,11 @@
 
 - ``wear_midpoints.png``: recession at the slider's and the base's midpoint against time;
 - ``wear_profiles.png``: recession along the contact of each body at the snapshot times and the end;
-- ``temperatures.png``: hottest contact temperature of each body and the midpoint temperatures.
+- ``temperatures.png``: hottest contact temperature of each body and the midpoint temperatures;
+- ``von_mises_contours.png``, ``temperature_contours.png`` (when the run has snapshots; like the
+  paper's Figs. 6 and 7): von Mises stress (MPa) and temperature (K) of both bodies, one panel per
+  snapshot time, the slider drawn at its offset X above the base, the base zoomed to the swept
+  region |x| <= 12 mm and its top 2 mm; one colour bar per body, with limits shared by all times.
 """
 
 from __future__ import annotations
@@ -11,7 +15,15 @@ from pathlib import Path
 
 import numpy as np
 
-FIGURES = ("wear_midpoints.png", "wear_profiles.png", "temperatures.png")
+FIGURES = ("wear_midpoints.png", "wear_profiles.png", "temperatures.png", "von_mises_contours.png",
+           "temperature_contours.png")
+CONTOURS = {  # figure -> (point field, scale to the shown unit, quantity, unit)
+    "von_mises_contours.png": ("von_mises_Pa", 1e-6, "von Mises stress", "MPa"),
+    "temperature_contours.png": ("temperature_K", 1.0, "temperature", "K"),
+}
+COLOUR_MAPS = {"slider": "inferno", "base": "viridis"}  # one per body: each has its own limits
+BASE_ZOOM_X = 12e-3  # m: the base is shown for |x| <= BASE_ZOOM_X ...
+BASE_ZOOM_DEPTH = 2e-3  # m: ... and its top BASE_ZOOM_DEPTH
 
 
 def _pyplot():
@@ -69,6 +81,8 @@ def run_figures(h5_path: Path, out: Path) -> list[Path]:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     paths.append(_save(fig, out / FIGURES[2], plt))
+    if snaps:
+        paths += contour_figures(h5_path, out)
     return paths
 
 
@@ -86,3 +100,98 @@ def _save(fig, path: Path, plt) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def contour_figures(h5_path: Path, out: Path) -> list[Path]:
+    """``von_mises_contours.png`` and ``temperature_contours.png`` of the snapshots of ``h5_path``
+    (none if it has no snapshots); returns their paths."""
+    import h5py
+    import tomllib
+
+    from matplotlib.collections import LineCollection
+    from matplotlib.patches import Rectangle
+    from matplotlib.tri import Triangulation
+
+    from .snapshots import BODIES, body_snapshot, snapshot_groups, snapshot_offset
+
+    plt = _pyplot()
+    out = Path(out)
+    with h5py.File(h5_path, "r") as f:
+        groups = snapshot_groups(f)
+        if not groups:
+            return []
+        title = _title(f)
+        sc = tomllib.loads(f.attrs["scenario"])
+        snaps = [(t, snapshot_offset(f, t), {b: body_snapshot(f, g, b) for b in BODIES})
+                 for g, t in groups]
+    geo = sc["geometry"]
+    glass = ((geo["glass_x0"], geo["glass_x1"], geo["glass_depth"]) if sc["physics"]["glass"]
+             else None)
+    shapes = {}  # body -> (triangles, boundary edges) of the mesh (the topology never changes)
+    for body in BODIES:
+        cells = snaps[0][2][body]["cells"]
+        tri = np.concatenate([cells[:, [0, 1, 2]], cells[:, [0, 2, 3]]])
+        edges = np.sort(np.concatenate([cells[:, [i, (i + 1) % 4]] for i in range(4)]), axis=1)
+        unique, count = np.unique(edges, axis=0, return_counts=True)
+        shapes[body] = tri, unique[count == 1]
+    shown = {"slider": [np.ones(s[2]["slider"]["points"].shape[0], bool) for s in snaps],
+             "base": [_in_zoom(s[2]["base"]["points"]) for s in snaps]}
+    ymax = 1e3 * max(s[2]["slider"]["points"][:, 1].max() for s in snaps)
+    paths = []
+    for name, (key, scale, quantity, unit) in CONTOURS.items():
+        if any(key not in snap[2][body] for snap in snaps for body in BODIES):
+            continue  # e.g. no stress fields from a reduced structural component
+        limits = {b: (min(scale * s[2][b][key][shown[b][i]].min() for i, s in enumerate(snaps)),
+                      max(scale * s[2][b][key][shown[b][i]].max() for i, s in enumerate(snaps)))
+                  for b in BODIES}  # over what is shown, shared by all times
+        n = len(snaps)
+        fig, axes = plt.subplots(n, 1, figsize=(10, 0.9 + 2.2 * n), squeeze=False,
+                                 sharex=True, layout="constrained")
+        axes = axes[:, 0]
+        mappable = {}
+        for ax, (t, X, data) in zip(axes, snaps):
+            for body in BODIES:
+                d = data[body]
+                tri, boundary = shapes[body]
+                xy = 1e3 * d["points"]
+                if body == "slider":
+                    xy = xy + [1e3 * (X or 0.0), 0.0]
+                else:  # only the triangles that reach into the zoom window
+                    tri = tri[_in_zoom(d["points"], 1.05)[tri].any(axis=1)]
+                lo, hi = limits[body]
+                mappable[body] = ax.tripcolor(Triangulation(xy[:, 0], xy[:, 1], tri),
+                                              scale * d[key], shading="gouraud",
+                                              cmap=COLOUR_MAPS[body],
+                                              vmin=lo, vmax=hi if hi > lo else lo + 1e-9,
+                                              rasterized=True)
+                ax.add_collection(LineCollection(xy[boundary], colors="k", linewidths=0.6))
+            if glass is not None:
+                x0, x1, depth = glass
+                ax.add_patch(Rectangle((1e3 * x0, -1e3 * depth), 1e3 * (x1 - x0), 1e3 * depth,
+                                       fill=False, ls="--", lw=0.7, ec="w"))
+            where = f"slider at X = {1e3 * X:+.2f} mm" if X is not None else "slider offset unknown"
+            ax.set_title(f"t = {t:g} s, {where}", fontsize=10)
+            ax.set_xlim(-1e3 * BASE_ZOOM_X, 1e3 * BASE_ZOOM_X)
+            ax.set_ylim(-1e3 * BASE_ZOOM_DEPTH, ymax + 0.2)
+            ax.set_aspect("equal")
+            ax.set_ylabel("y (mm)")
+        axes[-1].set_xlabel(f"x in the base frame (mm); base shown for |x| ≤ "
+                            f"{1e3 * BASE_ZOOM_X:g} mm and its top {1e3 * BASE_ZOOM_DEPTH:g} mm"
+                            + (", glass strip dashed" if glass is not None else ""))
+        fig.suptitle(f"Contours of {quantity} — {title}")
+        for body in BODIES[::-1]:  # the slider's bar next to the panels
+            bar = fig.colorbar(mappable[body], ax=list(axes), fraction=0.04, aspect=35, pad=0.01)
+            bar.set_label(f"{body}: {quantity} ({unit})")
+        path = out / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+    return paths
+
+
+def _in_zoom(points: np.ndarray, margin: float = 1.0) -> np.ndarray:
+    """Which base points (n x 2, m) lie in the shown window (|x| <= BASE_ZOOM_X, the top
+    BASE_ZOOM_DEPTH), the window widened by the factor ``margin``."""
+    return (np.abs(points[:, 0]) <= margin * BASE_ZOOM_X) \
+        & (points[:, 1] >= -margin * BASE_ZOOM_DEPTH)

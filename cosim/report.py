@@ -1,0 +1,163 @@
+"""Rebuild a run folder's outputs from its ``results.h5`` alone.
+
+:func:`report` writes, into the run folder, the figures of :func:`cosim.figures.run_figures`,
+the ``.vtu`` snapshots of :func:`cosim.snapshots.write_vtu` and ``summary.json``:
+
+- a finished (or failed) run stored its summary in the ``/summary`` attributes; these are
+  decoded (JSON-encoded lists and dicts back to lists and dicts, numpy scalars to Python
+  numbers) into the same keys and values as the run's ``summary.json``, in its key order.
+  ``timings_s.figures`` is the time this report took to draw the figures. ``wall_time_s`` is
+  taken from ``/summary`` when the run stored it there; otherwise it is rebuilt as
+  ``timings_s.setup + sum(windows/seconds) + timings_s.figures`` (the run's own value also
+  counts the time outside the windows, so it is somewhat larger);
+- a run killed before it finished has no ``/summary``: what the datasets allow is recomputed
+  (see :func:`recompute_summary`) and ``status`` is ``"incomplete"``.
+
+Errors name the file and what is missing (``ValueError``).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .snapshots import _dataset, _open
+
+# summary.json's key order (cosim.run.summarize, then timings_s and wall_time_s)
+ORDER = ("status", "error", "windows", "rejected_windows", "iterations_mean", "iterations_max",
+         "components", "component_types", "midpoint_wear_slider_m", "midpoint_wear_base_m",
+         "max_wear_slider_m",
+         "max_wear_base_m", "max_temperature_slider_K", "max_temperature_base_K",
+         "mass_audit_rel_error", "heat_audit_rel_error", "reassemblies", "t_end_s",
+         "frequency_Hz", "glass", "timings_s", "wall_time_s")
+
+
+def report(run_dir: str | Path) -> dict:
+    """Rebuild the figures, the VTU files and ``summary.json`` of ``run_dir`` from its
+    ``results.h5``. Returns ``{"summary": <what summary.json now holds>, "summary_path": Path,
+    "figures": [Path, ...], "vtu": [Path, ...]}``."""
+    from .figures import run_figures
+    from .snapshots import write_vtu
+
+    run_dir = Path(run_dir)
+    h5_path = run_dir / "results.h5"
+    with _open(h5_path) as f:
+        for name in ("windows/t", "windows/dt", "windows/seconds"):
+            _dataset(f, name)
+        if f["windows/t"].shape[0] == 0:
+            raise ValueError(f"{h5_path}: no window recorded (dataset windows/t is empty)")
+        if "summary" in f:
+            summary = stored_summary(f)
+        else:
+            summary = recompute_summary(f)
+        stored_wall = "summary" in f and "wall_time_s" in f["summary"].attrs
+        window_seconds = float(np.sum(f["windows/seconds"][()]))
+    started = time.perf_counter()
+    figures = run_figures(h5_path, run_dir)
+    timings = summary.setdefault("timings_s", {})
+    timings["figures"] = time.perf_counter() - started
+    if not stored_wall:
+        summary["wall_time_s"] = timings.get("setup", 0.0) + window_seconds + timings["figures"]
+    summary = _ordered(summary)
+    vtu = write_vtu(h5_path, run_dir)
+    path = run_dir / "summary.json"
+    path.write_text(json.dumps(summary, indent=2) + "\n")
+    return {"summary": summary, "summary_path": path, "figures": figures, "vtu": vtu}
+
+
+def stored_summary(f) -> dict:
+    """The ``/summary`` attributes of the open results file, decoded."""
+    out = {}
+    for key, value in f["summary"].attrs.items():
+        out[key] = _decode(value)
+    return out
+
+
+def _decode(value):
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str):
+        if value[:1] in "[{":
+            try:
+                decoded = json.loads(value)
+            except json.JSONDecodeError:
+                return value
+            if isinstance(decoded, (list, dict)):
+                return decoded
+        return value
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def recompute_summary(f) -> dict:
+    """The summary of a run that stopped before writing ``/summary``, from its datasets:
+    windows, rejected windows and iterations from ``/windows``; midpoint wear from the last
+    row of ``/midpoint/h_*``; largest wear from the last row of ``/interface/*/h``; largest
+    contact temperature over every row of ``/interface/*/T`` (at least ``loading.T0``); the
+    heat audit from the ``/global`` heat rates times ``windows/dt``; the mass audit from the
+    last ``/global`` swept and worn areas; all over the rows that every one of these datasets
+    has (a run killed while writing may have left some longer). ``reassemblies`` and the
+    component timings are not recorded in the datasets and are left out."""
+    sc = tomllib.loads(_attr(f, "scenario"))
+    T0 = sc["loading"]["T0"]
+    d = {name: _dataset(f, name) for name in (
+        "windows/t", "windows/dt", "windows/iterations", "windows/rejected",
+        "midpoint/h_slider", "midpoint/h_base", "interface/slider/h", "interface/base/h",
+        "interface/slider/T", "interface/base/T", "global/heat_slider", "global/heat_base",
+        "global/heat_friction", "global/swept_slider", "global/worn_slider",
+        "global/swept_base", "global/worn_base")}
+    n = min(value.shape[0] for value in d.values())  # rows every series has (a killed flush)
+    if n == 0:
+        short = min(d, key=lambda name: d[name].shape[0])
+        raise ValueError(f"{f.filename}: no window recorded (dataset {short} is empty)")
+    its = d["windows/iterations"][:n]
+    mass = 0.0
+    for body in ("slider", "base"):
+        worn = float(d[f"global/worn_{body}"][n - 1])
+        if worn > 0:
+            mass = max(mass, abs(float(d[f"global/swept_{body}"][n - 1]) - worn) / worn)
+    dt = d["windows/dt"][:n]
+    g = {k: d[f"global/{k}"][:n] for k in ("heat_slider", "heat_base", "heat_friction")}
+    friction = float(np.sum(dt * g["heat_friction"]))
+    heat = float(np.sum(dt * np.abs(g["heat_slider"] + g["heat_base"] - g["heat_friction"])))
+    return {
+        "status": "incomplete",
+        "windows": int(n),
+        "rejected_windows": int(np.sum(d["windows/rejected"][:n])),
+        "iterations_mean": float(np.mean(its)),
+        "iterations_max": int(np.max(its)),
+        "components": json.loads(_attr(f, "components")),
+        "midpoint_wear_slider_m": float(d["midpoint/h_slider"][n - 1]),
+        "midpoint_wear_base_m": float(d["midpoint/h_base"][n - 1]),
+        "max_wear_slider_m": float(np.max(d["interface/slider/h"][n - 1])),
+        "max_wear_base_m": float(np.max(d["interface/base/h"][n - 1])),
+        "max_temperature_slider_K": float(np.max(d["interface/slider/T"][:n], initial=T0)),
+        "max_temperature_base_K": float(np.max(d["interface/base/T"][:n], initial=T0)),
+        "mass_audit_rel_error": mass,
+        "heat_audit_rel_error": heat / friction if friction > 0 else 0.0,
+        "t_end_s": float(d["windows/t"][n - 1]),
+        "frequency_Hz": sc["loading"]["frequency"],
+        "glass": bool(sc["physics"]["glass"]),
+    }
+
+
+def _attr(f, name: str) -> str:
+    if name not in f.attrs:
+        raise ValueError(f"{f.filename}: missing root attribute {name}")
+    value = f.attrs[name]
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def _ordered(summary: dict) -> dict:
+    """``summary`` in summary.json's key order (unknown keys before ``timings_s``)."""
+    known = [k for k in ORDER if k in summary]
+    extra = [k for k in summary if k not in ORDER]
+    cut = known.index("timings_s") if "timings_s" in known else len(known)
+    return {k: summary[k] for k in known[:cut] + extra + known[cut:]}
