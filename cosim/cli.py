@@ -64,6 +64,17 @@ def _run(args) -> int:
     return 0
 
 
+def _report(args) -> int:
+    from cosim.report import report
+
+    for folder in args.dirs:
+        done = report(folder)
+        if not args.quiet:
+            print(f"{folder}: summary {done['summary_path']}, {len(done['figures'])} figures, "
+                  f"{len(done['vtu'])} VTU files (status {done['summary'].get('status')})")
+    return 0
+
+
 def _validate(args) -> int:
     from cosim.validate import validate_file
 
@@ -118,6 +129,10 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key, as for run (repeatable)")
     v.set_defaults(func=_validate)
+    rp = sub.add_parser("report", help="rebuild figures, VTU files and summary.json from results.h5")
+    rp.add_argument("dirs", nargs="+", help="run folders (each holding results.h5)")
+    rp.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    rp.set_defaults(func=_report)
     bt = sub.add_parser("batch", help="run a batch of scenarios and compare them")
     bt.add_argument("batch", help="batch TOML file (e.g. scenarios/paper_batch.toml)")
     bt.add_argument("--out", required=True, help="output folder")
@@ -160,7 +175,7 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as exc:
         print(f"tribosim: error: {exc}", file=sys.stderr)
         return 2
-    except (ComponentError, FmuBuildError, CouplingError) as exc:
+    except (ComponentError, FmuBuildError, CouplingError, ValueError) as exc:
         print(f"tribosim: error: {exc}", file=sys.stderr)
         return 1
 

@@ -131,15 +131,11 @@ class Recorder:
         self._rows, self._residuals = [], []
         f.flush()
 
-    def close(self, summary: dict | None = None) -> None:
-        """Write what is buffered, store the summary (if any) and close the file."""
+    def close(self) -> None:
+        """Write what is buffered and close the file."""
         if self._h5 is None:
             return
         self.flush()
-        if summary is not None:
-            group = self._h5.require_group("summary")
-            for key, value in summary.items():
-                group.attrs[key] = json.dumps(value) if isinstance(value, (list, dict)) else value
         self._h5.close()
         self._h5 = None
 
@@ -163,3 +159,16 @@ class Recorder:
         group.attrs["t"] = ts
         for key, value in snap.items():
             group[key] = value
+
+
+def write_summary(path: Path, summary: dict) -> None:
+    """Store ``summary`` as the attributes of ``/summary`` in the results file ``path``
+    (lists and tables JSON-encoded), replacing what was there."""
+    import h5py
+
+    with h5py.File(path, "a") as f:
+        if "summary" in f:
+            del f["summary"]
+        group = f.create_group("summary")
+        for key, value in summary.items():
+            group.attrs[key] = json.dumps(value) if isinstance(value, (list, dict)) else value

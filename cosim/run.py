@@ -2,7 +2,8 @@
 
 ``summary.json`` keys (SI units): ``status`` ("ok" or "failed"), ``error`` (if failed),
 ``wall_time_s``, ``windows``, ``rejected_windows``, ``iterations_mean``, ``iterations_max``,
-``components`` (the names created), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``,
+``components`` (the names created), ``component_types`` (name -> class, e.g. which
+thermal or structural model filled the role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``,
 ``max_wear_slider_m``, ``max_wear_base_m``, ``max_temperature_slider_K``,
 ``max_temperature_base_K``, ``mass_audit_rel_error`` (ALE swept area against the integral of
 h, largest over the worn bodies; 0 if nothing wears), ``heat_audit_rel_error`` (time integral
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .master import CouplingError, Master
-from .results import Recorder
+from .results import Recorder, write_summary
 from .scene import GROUPS, build_scene
 
 
@@ -47,14 +48,22 @@ def run_scenario(scenario, out: Path, observers=()) -> dict:
         scene.terminate()
     summary = summarize(scene, master, recorder, error)
     summary["timings_s"] = {"setup": setup_s, **master.timings}
-    recorder.close(summary)
+    recorder.close()
+    h5 = out / "results.h5"
     if error is None and scenario.get("output.figures"):
         t0 = time.perf_counter()
         from .figures import run_figures
 
-        run_figures(out / "results.h5", out)
+        run_figures(h5, out)
         summary["timings_s"]["figures"] = time.perf_counter() - t0
+    if error is None and scenario.get("output.vtu"):
+        t0 = time.perf_counter()
+        from .snapshots import write_vtu
+
+        write_vtu(h5, out)
+        summary["timings_s"]["vtu"] = time.perf_counter() - t0
     summary["wall_time_s"] = time.perf_counter() - started
+    write_summary(h5, summary)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     if error is not None:
         raise CouplingError(error)
@@ -90,6 +99,8 @@ def summarize(scene, master, recorder, error) -> dict:
         "iterations_mean": float(np.mean(its)) if its else 0.0,
         "iterations_max": int(max(its)) if its else 0,
         "components": scene.components,
+        "component_types": {st.name: type(st.component).__name__
+                            for st in scene.stages + scene.post_stages},
         "midpoint_wear_slider_m": float(h_s[ms]),
         "midpoint_wear_base_m": float(h_b[mb]),
         "max_wear_slider_m": float(np.max(h_s)),

@@ -160,6 +160,15 @@ SCHEMA: list[Key] = [
         choices=("eq21", "blok-jaeger", "effusivity")),
     Key("thermal.scheme", str, "bdf2", "", "time integrator of heat conduction",
         choices=("implicit-euler", "bdf2")),
+    # which component fills each role (a reduced one trades accuracy for speed)
+    Key("components.thermal", str, "fe", "",
+        "thermal component: 'fe' (finite elements) or 'semi-infinite' (1D Duhamel integral "
+        "per contact node; too cold once heat reaches the far side of a body)",
+        choices=("fe", "semi-infinite")),
+    Key("components.structural", str, "fe", "",
+        "structural component: 'fe' (finite elements, condensed) or 'winkler' (elastic "
+        "foundation: no shear coupling, flat pressure, no stress fields)",
+        choices=("fe", "winkler")),
     # wear laws (one FMU instance per body / material region)
     *_wear_keys("slider", {}, "slider"),
     *_wear_keys("base", {"k_wear": 0.01, "Y_c": 260e6, "Y_m": 200e6, "T_c": 773.0, "dT0": 50.0},

@@ -2,7 +2,10 @@
 
 Only what the scene's physics needs is created (DESIGN.md section 4):
 
-- ``structural`` always; ``thermal`` only if ``physics.thermal`` (an isothermal
+- ``structural`` always (finite elements, or the Winkler foundation with
+  ``components.structural = "winkler"``); ``thermal`` only if ``physics.thermal``
+  (finite elements, or the semi-infinite Duhamel model with
+  ``components.thermal = "semi-infinite"``) (an isothermal
   scene holds T = T0 and has no thermal solver);
 - one wear FMU per (body, material region) that wears: ``wear_slider`` if
   ``physics.slider_wear``; ``wear_base`` (the substrate) and, with
@@ -32,6 +35,7 @@ from components.ale import AleMesh
 from components.contract import NativeComponent, Port
 from components.geometry import SceneGeometry, build_meshes
 from components.materials import Material
+from components.reduced import SemiInfiniteThermal, WinklerStructural
 from components.structural import Kinematics, StructuralComponent
 from components.thermal import ThermalComponent
 from components.wear_fmu import WearFmuComponent
@@ -189,7 +193,9 @@ def build_scene(scenario) -> Scene:
                      t_press=g("loading.t_press"), t_slide=g("loading.t_slide"),
                      amplitude=g("loading.amplitude"), frequency=g("loading.frequency"))
     friction = {k: g(f"friction.{k}") for k in ("mu_stat", "mu_dyn", "alpha_f", "a_s", "form")}
-    structural = StructuralComponent(
+    structural_class = StructuralComponent if g("components.structural") == "fe" \
+        else WinklerStructural
+    structural = structural_class(
         slider_mesh, base_mesh, mats["slider"], mats["base"], regions_mat, kinematics=kin,
         friction=friction, penalty_factor=g("contact.penalty_factor"), v_reg=g("friction.v_reg"),
         thermal_strain=strain_on, T0=T0)
@@ -204,7 +210,8 @@ def build_scene(scenario) -> Scene:
     fields: dict[str, np.ndarray] = {"T_slider": np.full(ns, T0), "T_base": np.full(nb, T0)}
     thermal = None
     if thermal_on:
-        thermal = ThermalComponent(slider_mesh, base_mesh, mats["slider"], mats["base"], regions_mat,
+        thermal_class = ThermalComponent if g("components.thermal") == "fe" else SemiInfiniteThermal
+        thermal = thermal_class(slider_mesh, base_mesh, mats["slider"], mats["base"], regions_mat,
                                    partition=g("partition.law"), scheme=g("thermal.scheme"), T0=T0,
                                    fields=strain_on)
     wear: dict[str, WearFmuComponent] = {}
@@ -270,6 +277,9 @@ def _wire(scene: Scene, wear_nodes: dict, strain_on: bool) -> None:
             comp, tuple(src.values()), (out_field,),
             lambda f, src=src, sub=sub: {k: f[v][sub] for k, v in src.items()},
             lambda out, out_field=out_field: {out_field: out["h"]}))
+    for stage in scene.stages:  # every exchanged field starts from its component's initial outputs
+        for key, value in stage.scatter(stage.component.get_outputs()).items():
+            fields.setdefault(key, np.array(value, dtype=float))
     if front is not None:
         front_reads = tuple(f for f in ("h_slider", "h_base_substrate", "h_base_glass") if f in fields)
 
