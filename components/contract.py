@@ -126,6 +126,11 @@ class NativeComponent:
     def release_state(self, token: StateToken) -> None:
         token.release()
 
+    def _zero_state(self, t0: float, **extra: np.ndarray) -> dict[str, np.ndarray]:
+        """A state at time t0 (s) with every output at zero, plus ``extra`` entries."""
+        return {"t": np.array([float(t0)]), **{p.name: np.zeros(p.shape) for p in self.outputs},
+                **extra}
+
     def _check_step(self, dt: float) -> None:
         if not dt > 0:
             raise ComponentError(f"{self.name}: step size dt = {dt} s must be > 0")

@@ -40,3 +40,18 @@ def split_flux(q, a):
     q = np.asarray(q, dtype=float)
     q_s = np.asarray(a) * q
     return q_s, q - q_s
+
+
+def factor(law: str, v, slider, k_b, kappa_b, e_b, L_sx: float) -> np.ndarray:
+    """Fraction ``a`` of the flux into the slider by the law named ``law`` (one of LAWS).
+
+    slider: the slider's Material; k_b (W/(m K)), kappa_b (m^2/s), e_b (W s^0.5/(m^2 K)): the
+    base material under each point; L_sx: slider length along the motion (m).
+    """
+    if law == "eq21":
+        return eq21(v, slider.k, slider.diffusivity, k_b, L_sx)
+    if law == "blok-jaeger":
+        return blok_jaeger(v, slider.k, k_b, kappa_b, L_sx)
+    if law == "effusivity":
+        return effusivity(slider.effusivity, e_b)
+    raise ValueError(f"partition {law!r}; expected one of {LAWS}")

@@ -26,12 +26,15 @@ from scipy.special import erfc
 
 from . import friction as friction_laws
 from . import partition as partition_laws
-from .contract import ComponentError, NativeComponent, Port
+from .contract import ComponentError, NativeComponent
 from .fe import boundary_weights, contact_nodes, element_materials
 from .interface import InterfaceMap
-from .materials import Material, effective_modulus
-from .structural import Kinematics, friction_direction
-from .thermal import SCHEMES as THERMAL_SCHEMES
+from .materials import Material
+from .structural import (Kinematics, contact_geometry, contact_state, friction_direction,
+                         structural_ports)
+from .structural import check_options as check_structural_options
+from .thermal import check_options as check_thermal_options
+from .thermal import frictional_loads, thermal_ports
 
 # --------------------------------------------------------------------------------------------
 # shared helpers (small mesh queries; the FE components keep their own private equivalents)
@@ -165,12 +168,7 @@ class SemiInfiniteThermal(NativeComponent):
                  base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
                  scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
                  name: str = "thermal"):
-        if partition not in partition_laws.LAWS:
-            raise ValueError(f"partition {partition!r}; expected one of {partition_laws.LAWS}")
-        if scheme not in THERMAL_SCHEMES:
-            raise ValueError(f"thermal scheme {scheme!r}; expected one of {THERMAL_SCHEMES}")
-        if not T0 > 0:
-            raise ValueError(f"initial temperature T0 = {T0} K must be > 0")
+        check_thermal_options(partition, scheme, T0)
         self.name, self.partition, self.scheme, self.T0 = name, partition, scheme, float(T0)
         self.slider_material = slider_material
         self.slider, self.base = _body(slider_mesh), _body(base_mesh)
@@ -190,28 +188,13 @@ class SemiInfiniteThermal(NativeComponent):
                                     for prop in self._facet_props[1:])
         self._under_key = None
         ns, nb = self.slider_x.size, self.base_x.size
-        self.inputs = (
-            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
-            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
-            Port("v", "slider.contact", (ns,), "m/s", "slip speed (sign ignored)"),
-            Port("X", "slider", (1,), "m", "offset of the slider frame along the base"),
-        )
-        outs = [
-            Port("T_slider", "slider.contact", (ns,), "K", "slider contact temperature"),
-            Port("T_base", "base.contact", (nb,), "K", "base contact temperature"),
-            Port("a", "slider.contact", (ns,), "1", "fraction of the flux into the slider"),
-            Port("heat_slider", "slider", (1,), "W/m", "heat rate into the slider"),
-            Port("heat_base", "base", (1,), "W/m", "heat rate into the base"),
-            Port("heat_friction", "interface", (1,), "W/m", "frictional power integral of mu p |v|"),
-        ]
+        self.inputs, self.outputs = thermal_ports(ns, nb, slider_mesh.p.shape[1],
+                                                  base_mesh.p.shape[1], fields)
         self._fields = bool(fields)
         if fields:
-            outs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
-                     Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
             self._field_geometry = {"slider": self._depths(self.slider, np.full(ns, self._kappa_s),
                                                            np.full(ns, self._e_s)),
                                     "base": self._depths(self.base, self._kappa_b, self._e_b)}
-        self.outputs = tuple(outs)
         self._in = {"p": np.zeros(ns), "mu": np.zeros(ns), "v": np.zeros(ns), "X": np.zeros(1)}
         self.initialize(0.0)
 
@@ -245,7 +228,7 @@ class SemiInfiniteThermal(NativeComponent):
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
         s = self._state
-        load_s, load_b, a, q_total = self.contact_loads()
+        load_s, load_b, q_total, a = self.contact_loads()
         qs, qb = load_s / self.slider.weights, load_b / self.base.weights  # W/m^2
         dts, Qs, Qb = s["dts"], s["qs"], s["qb"]
         if dts.size and np.array_equal(qs, Qs[-1]) and np.array_equal(qb, Qb[-1]):
@@ -301,14 +284,9 @@ class SemiInfiniteThermal(NativeComponent):
     def partition_factor(self, v: np.ndarray, X: float) -> np.ndarray:
         """Fraction ``a`` of the flux into the slider at each slider contact node (DESIGN.md 2),
         with the base material of the surface facet under the node at ``x + X``."""
-        under = self._under(X)[1]
-        k_b, kappa_b, e_b = self._facet_props[:, under]
-        s = self.slider_material
-        if self.partition == "eq21":
-            return partition_laws.eq21(v, s.k, s.diffusivity, k_b, self.slider_length)
-        if self.partition == "blok-jaeger":
-            return partition_laws.blok_jaeger(v, s.k, k_b, kappa_b, self.slider_length)
-        return partition_laws.effusivity(s.effusivity, e_b)
+        k_b, kappa_b, e_b = self._facet_props[:, self._under(X)[1]]
+        return partition_laws.factor(self.partition, v, self.slider_material, k_b, kappa_b, e_b,
+                                     self.slider_length)
 
     def base_material_under(self, x: np.ndarray) -> list[Material]:
         """Base material of the surface facet under each point x (m, base frame)."""
@@ -322,15 +300,11 @@ class SemiInfiniteThermal(NativeComponent):
         return self._under_value
 
     def contact_loads(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Nodal heat rates (W/m) into slider and base contact nodes, a, and total frictional power
-        (W/m), formed as ThermalComponent forms them."""
+        """Nodal heat rates (W/m) into slider and base contact nodes, total frictional power (W/m),
+        and a, formed as ThermalComponent forms them."""
         p, mu, v, X = (self._in[k] for k in ("p", "mu", "v", "X"))
-        q = mu * np.maximum(p, 0.0) * np.abs(v)
         a = self.partition_factor(v, X[0])
-        power = self.slider.weights * q
-        to_slider = a * power
-        to_base = self._under(X[0])[0].to_base(power - to_slider)
-        return to_slider, to_base, a, float(power.sum())
+        return (*frictional_loads(p, mu, v, a, self.slider.weights, self._under(X[0])[0]), a)
 
     def stored_heat(self) -> tuple[float, float]:
         """Heat stored above T0 in slider and base (J/m): a half-space keeps all it received."""
@@ -463,12 +437,7 @@ class WinklerStructural(NativeComponent):
                  thermal_strain: bool = True, T0: float = 293.15,
                  thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
                  name: str = "structural"):
-        if not penalty_factor > 0:
-            raise ValueError(f"contact.penalty_factor = {penalty_factor} must be > 0")
-        if not v_reg > 0:
-            raise ValueError(f"friction.v_reg = {v_reg} m/s must be > 0")
-        if crown_radius is not None and not crown_radius > 0:
-            raise ValueError(f"crown_radius = {crown_radius} m must be > 0")
+        check_structural_options(penalty_factor, v_reg, crown_radius)
         if normal_load is not None and not normal_load >= 0:
             raise ValueError(f"normal_load = {normal_load} N/m must be >= 0")
         self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
@@ -483,33 +452,11 @@ class WinklerStructural(NativeComponent):
         self.base_x = base_mesh.p[0, self.base.nodes]
         self._heights = {"slider": slider_mesh.p[1, self.slider.nodes].copy(),
                          "base": base_mesh.p[1, self.base.nodes].copy()}
-        self.profile = (np.zeros_like(self.slider_x) if crown_radius is None
-                        else self.slider_x ** 2 / (2.0 * crown_radius))
-        self.element_length = float(np.min(np.diff(self.slider_x)))
-        self.penalty = penalty_factor * effective_modulus(slider_material, base_material) \
-            / self.element_length
+        self.profile, self.element_length, self.penalty = contact_geometry(
+            self.slider_x, crown_radius, penalty_factor, slider_material, base_material)
         ns, nb = self.slider_x.size, self.base_x.size
-        inputs = [Port("h_slider", "slider.contact", (ns,), "m", "slider recession"),
-                  Port("h_base", "base.contact", (nb,), "m", "base recession")]
-        if thermal_strain:
-            inputs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
-                       Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
-        self.inputs = tuple(inputs)
-        self.outputs = (
-            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
-            Port("tau", "slider.contact", (ns,), "Pa", "shear traction on the slider along x"),
-            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
-            Port("v", "slider.contact", (ns,), "m/s", "slip speed |V|"),
-            Port("gap", "slider.contact", (ns,), "m", "normal gap (negative: penetration)"),
-            Port("p_base", "base.contact", (nb,), "Pa", "contact pressure on the base"),
-            Port("tau_base", "base.contact", (nb,), "Pa", "shear traction on the base along x"),
-            Port("v_base", "base.contact", (nb,), "m/s", "slip speed where the base is loaded"),
-            Port("mu_base", "base.contact", (nb,), "1", "friction coefficient on the base"),
-            Port("X", "slider", (1,), "m", "sliding offset of the slider frame"),
-            Port("Y", "slider", (1,), "m", "vertical offset of the slider frame"),
-            Port("normal_force", "slider", (1,), "N/m", "integral of p"),
-            Port("tangential_force", "slider", (1,), "N/m", "integral of tau"),
-        )
+        self.inputs, self.outputs = structural_ports(ns, nb, slider_mesh.p.shape[1],
+                                                     base_mesh.p.shape[1], thermal_strain)
         self._map_key = None
         self._in = {p.name: np.zeros(p.shape) if not p.name.startswith("T_") else
                     np.full(p.shape, self.T0) for p in self.inputs}
@@ -518,12 +465,7 @@ class WinklerStructural(NativeComponent):
     # -- contract -------------------------------------------------------------------------
     def initialize(self, t0: float) -> None:
         self.t = float(t0)
-        ns, nb = self.slider_x.size, self.base_x.size
-        self._state = {"t": np.array([self.t]), "p": np.zeros(ns), "tau": np.zeros(ns),
-                       "mu": np.zeros(ns), "v": np.zeros(ns), "gap": np.zeros(ns),
-                       "p_base": np.zeros(nb), "tau_base": np.zeros(nb), "v_base": np.zeros(nb),
-                       "mu_base": np.zeros(nb), "X": np.zeros(1), "Y": np.zeros(1),
-                       "normal_force": np.zeros(1), "tangential_force": np.zeros(1)}
+        self._state = self._zero_state(self.t)
 
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
@@ -565,7 +507,6 @@ class WinklerStructural(NativeComponent):
         """Contact state at time t (s) for the current inputs."""
         k = self.kinematics
         X, V = k.X(t), k.V(t)
-        ns, nb = self.slider_x.size, self.base_x.size
         m, c_b = self._map(X)
         c = self.slider.node_compliance + c_b + 1.0 / self.penalty
         g0 = self.rigid_gap(X)
@@ -575,16 +516,7 @@ class WinklerStructural(NativeComponent):
         gap = g0 + Y + (self.slider.node_compliance + c_b) * p
         mu = float(friction_laws.stribeck(abs(V), **self.friction))
         sign = friction_direction(V, self.v_reg)
-        speed = abs(V)
-        Fx, Fy = -sign * mu * w * p, w * p
-        base_Fx, base_Fy = -m.to_base(Fx), -m.to_base(Fy)
-        wb = self.base.weights
-        loaded = base_Fy < 0
-        return {"t": np.array([t]), "p": p, "tau": -sign * mu * p, "mu": np.full(ns, mu),
-                "v": np.full(ns, speed), "gap": gap, "p_base": -base_Fy / wb,
-                "tau_base": base_Fx / wb, "v_base": np.where(loaded, speed, 0.0),
-                "mu_base": np.full(nb, mu), "X": np.array([X]), "Y": np.array([Y]),
-                "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()])}
+        return contact_state(t, k, Y, p, gap, mu, sign, w, m, self.base.weights)
 
     def _offset_for_load(self, g0: np.ndarray, s: np.ndarray) -> float:
         """Y (m) with ``sum(s <-(g0 + Y)>) = normal_load``: exact, since the force is piecewise

@@ -96,6 +96,69 @@ def friction_direction(V: float, v_reg: float) -> float:
     return math.copysign(1.0, r) if abs(r) >= 1.0 else 0.5 * r * (3.0 - r * r)
 
 
+def check_options(penalty_factor: float, v_reg: float, crown_radius: float | None) -> None:
+    """Refuse a non-positive penalty factor, regularisation speed (m/s) or crown radius (m)."""
+    if not penalty_factor > 0:
+        raise ValueError(f"contact.penalty_factor = {penalty_factor} must be > 0")
+    if not v_reg > 0:
+        raise ValueError(f"friction.v_reg = {v_reg} m/s must be > 0")
+    if crown_radius is not None and not crown_radius > 0:
+        raise ValueError(f"crown_radius = {crown_radius} m must be > 0")
+
+
+def contact_geometry(slider_x: np.ndarray, crown_radius: float | None, penalty_factor: float,
+                     slider: Material, base: Material) -> tuple[np.ndarray, float, float]:
+    """Initial gap profile (m) of the slider's contact nodes at ``slider_x`` (m), the smallest
+    element length l_e (m) and the penalty ``eps_N = penalty_factor E*/l_e`` (Pa/m)."""
+    profile = (np.zeros_like(slider_x) if crown_radius is None
+               else slider_x ** 2 / (2.0 * crown_radius))
+    element_length = float(np.min(np.diff(slider_x)))
+    return profile, element_length, penalty_factor * effective_modulus(slider, base) / element_length
+
+
+def structural_ports(ns: int, nb: int, n_slider: int, n_base: int, thermal_strain: bool):
+    """Inputs and outputs of a structural component: ``ns``/``nb`` contact nodes, ``n_slider``/
+    ``n_base`` mesh nodes (the temperature fields, with ``thermal_strain``)."""
+    inputs = [Port("h_slider", "slider.contact", (ns,), "m", "slider recession"),
+              Port("h_base", "base.contact", (nb,), "m", "base recession")]
+    if thermal_strain:
+        inputs += [Port("T_slider_field", "slider.nodes", (n_slider,), "K"),
+                   Port("T_base_field", "base.nodes", (n_base,), "K")]
+    outputs = (
+        Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
+        Port("tau", "slider.contact", (ns,), "Pa", "shear traction on the slider along x"),
+        Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
+        Port("v", "slider.contact", (ns,), "m/s", "slip speed |V|"),
+        Port("gap", "slider.contact", (ns,), "m", "normal gap (negative: penetration)"),
+        Port("p_base", "base.contact", (nb,), "Pa", "contact pressure on the base"),
+        Port("tau_base", "base.contact", (nb,), "Pa", "shear traction on the base along x"),
+        Port("v_base", "base.contact", (nb,), "m/s", "slip speed where the base is loaded"),
+        Port("mu_base", "base.contact", (nb,), "1", "friction coefficient on the base"),
+        Port("X", "slider", (1,), "m", "sliding offset of the slider frame"),
+        Port("Y", "slider", (1,), "m", "vertical offset of the slider frame"),
+        Port("normal_force", "slider", (1,), "N/m", "integral of p"),
+        Port("tangential_force", "slider", (1,), "N/m", "integral of tau"),
+    )
+    return tuple(inputs), outputs
+
+
+def contact_state(t: float, kinematics: "Kinematics", Y: float, p: np.ndarray, gap: np.ndarray,
+                  mu: float, sign: float, w: np.ndarray, m: InterfaceMap,
+                  wb: np.ndarray) -> dict[str, np.ndarray]:
+    """The structural outputs at time t (s) from the slider's contact pressure p (Pa) and gap (m):
+    friction ``tau = -sign mu p``, the base's tractions from the forces mapped conservatively
+    (``w``, ``wb``: lumped contact weights of slider and base, m), slip speeds and totals."""
+    speed = abs(kinematics.V(t))
+    ns, nb = p.size, wb.size
+    Fx, Fy = -sign * mu * w * p, w * p
+    base_Fx, base_Fy = -m.to_base(Fx), -m.to_base(Fy)
+    return {"t": np.array([t]), "p": p, "tau": -sign * mu * p, "mu": np.full(ns, mu),
+            "v": np.full(ns, speed), "gap": gap, "p_base": -base_Fy / wb,
+            "tau_base": base_Fx / wb, "v_base": np.where(base_Fy < 0, speed, 0.0),
+            "mu_base": np.full(nb, mu), "X": np.array([kinematics.X(t)]), "Y": np.array([Y]),
+            "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()])}
+
+
 class ElasticBody:
     """Linear thermoelasticity of one body, condensed onto its contact nodes.
 
@@ -273,12 +336,7 @@ class StructuralComponent(NativeComponent):
                  thermal_strain: bool = True, T0: float = 293.15,
                  thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
                  name: str = "structural"):
-        if not penalty_factor > 0:
-            raise ValueError(f"contact.penalty_factor = {penalty_factor} must be > 0")
-        if not v_reg > 0:
-            raise ValueError(f"friction.v_reg = {v_reg} m/s must be > 0")
-        if crown_radius is not None and not crown_radius > 0:
-            raise ValueError(f"crown_radius = {crown_radius} m must be > 0")
+        check_options(penalty_factor, v_reg, crown_radius)
         self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
         self.friction = dict(friction or {})
         friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
@@ -291,33 +349,11 @@ class StructuralComponent(NativeComponent):
                                 thermal_operator_bytes=thermal_operator_bytes)
         self.slider_x = slider_mesh.p[0, self.slider.nodes]
         self.base_x = base_mesh.p[0, self.base.nodes]
-        self.profile = (np.zeros_like(self.slider_x) if crown_radius is None
-                        else self.slider_x ** 2 / (2.0 * crown_radius))
-        self.element_length = float(np.min(np.diff(self.slider_x)))
-        self.penalty = penalty_factor * effective_modulus(slider_material, base_material) \
-            / self.element_length
+        self.profile, self.element_length, self.penalty = contact_geometry(
+            self.slider_x, crown_radius, penalty_factor, slider_material, base_material)
         ns, nb = self.slider_x.size, self.base_x.size
-        self.inputs = [Port("h_slider", "slider.contact", (ns,), "m", "slider recession"),
-                       Port("h_base", "base.contact", (nb,), "m", "base recession")]
-        if thermal_strain:
-            self.inputs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
-                            Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
-        self.inputs = tuple(self.inputs)
-        self.outputs = (
-            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
-            Port("tau", "slider.contact", (ns,), "Pa", "shear traction on the slider along x"),
-            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
-            Port("v", "slider.contact", (ns,), "m/s", "slip speed |V|"),
-            Port("gap", "slider.contact", (ns,), "m", "normal gap (negative: penetration)"),
-            Port("p_base", "base.contact", (nb,), "Pa", "contact pressure on the base"),
-            Port("tau_base", "base.contact", (nb,), "Pa", "shear traction on the base along x"),
-            Port("v_base", "base.contact", (nb,), "m/s", "slip speed where the base is loaded"),
-            Port("mu_base", "base.contact", (nb,), "1", "friction coefficient on the base"),
-            Port("X", "slider", (1,), "m", "sliding offset of the slider frame"),
-            Port("Y", "slider", (1,), "m", "vertical offset of the slider frame"),
-            Port("normal_force", "slider", (1,), "N/m", "integral of p"),
-            Port("tangential_force", "slider", (1,), "N/m", "integral of tau"),
-        )
+        self.inputs, self.outputs = structural_ports(ns, nb, slider_mesh.p.shape[1],
+                                                     base_mesh.p.shape[1], thermal_strain)
         self._operator_key = None
         self._in = {p.name: np.zeros(p.shape) if not p.name.startswith("T_") else
                     np.full(p.shape, float(T0)) for p in self.inputs}
@@ -326,13 +362,7 @@ class StructuralComponent(NativeComponent):
     # -- contract -------------------------------------------------------------------------
     def initialize(self, t0: float) -> None:
         self.t = float(t0)
-        ns, nb = self.slider_x.size, self.base_x.size
-        self._state = {"t": np.array([self.t]), "p": np.zeros(ns), "tau": np.zeros(ns),
-                       "mu": np.zeros(ns), "v": np.zeros(ns), "gap": np.zeros(ns),
-                       "p_base": np.zeros(nb), "tau_base": np.zeros(nb), "v_base": np.zeros(nb),
-                       "mu_base": np.zeros(nb), "X": np.zeros(1), "Y": np.zeros(1),
-                       "normal_force": np.zeros(1), "tangential_force": np.zeros(1),
-                       "newton_iterations": np.zeros(1)}
+        self._state = self._zero_state(self.t, newton_iterations=np.zeros(1))
 
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
@@ -354,13 +384,10 @@ class StructuralComponent(NativeComponent):
     def solve(self, t: float) -> dict[str, np.ndarray]:
         """Contact state at time t (s) for the current inputs."""
         k = self.kinematics
-        X, V = k.X(t), k.V(t)
-        ns, nb = self.slider_x.size, self.base_x.size
-        m, A, gx, mu, sign = self._contact_operator(X, V)
+        m, A, _, mu, sign = self._contact_operator(k.X(t), k.V(t))
         Ts, Tb = self._temperatures()
         us_th = self.slider.thermal_normal_displacement(Ts)
         ub_th = self.base.thermal_normal_displacement(Tb)
-        speed = abs(V)
         w = self.slider.weights
         # node heights carry the recession already moved into the meshes (ALE); h is the rest
         y_s, y_b = self.slider.mesh.p[1, self.slider.nodes], self.base.mesh.p[1, self.base.nodes]
@@ -369,15 +396,7 @@ class StructuralComponent(NativeComponent):
         Y = k.Y(t)
         p, Y, its = self._newton(A, g_rigid, Y, self._state["p"])
         gap = g_rigid + Y + A @ p
-        Fx, Fy = gx * p, w * p
-        base_Fx, base_Fy = -m.to_base(Fx), -m.to_base(Fy)
-        wb = self.base.weights
-        loaded = base_Fy < 0
-        return {"t": np.array([t]), "p": p, "tau": -sign * mu * p, "mu": np.full(ns, mu),
-                "v": np.full(ns, speed), "gap": gap, "p_base": -base_Fy / wb,
-                "tau_base": base_Fx / wb, "v_base": np.where(loaded, speed, 0.0),
-                "mu_base": np.full(nb, mu), "X": np.array([X]), "Y": np.array([Y]),
-                "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()]),
+        return {**contact_state(t, self.kinematics, Y, p, gap, mu, sign, w, m, self.base.weights),
                 "newton_iterations": np.array([its])}
 
     def _contact_operator(self, X: float, V: float):

@@ -41,6 +41,48 @@ from .materials import Material
 SCHEMES = ("implicit-euler", "bdf2")
 
 
+def check_options(partition: str, scheme: str, T0: float) -> None:
+    """Refuse an unknown partition law or time scheme, or a non-positive T0 (K)."""
+    if partition not in partition_laws.LAWS:
+        raise ValueError(f"partition {partition!r}; expected one of {partition_laws.LAWS}")
+    if scheme not in SCHEMES:
+        raise ValueError(f"thermal scheme {scheme!r}; expected one of {SCHEMES}")
+    if not T0 > 0:
+        raise ValueError(f"initial temperature T0 = {T0} K must be > 0")
+
+
+def frictional_loads(p, mu, v, a, weights: np.ndarray, imap: InterfaceMap):
+    """Nodal heat rates (W/m) from ``q = mu p |v|`` on the slider's contact nodes (lumped
+    ``weights``, m) split by ``a``: into the slider's nodes, into the base's (mapped
+    conservatively by ``imap``), and their total (the frictional power, W/m)."""
+    power = weights * mu * np.maximum(p, 0.0) * np.abs(v)
+    to_slider = a * power
+    return to_slider, imap.to_base(power - to_slider), float(power.sum())
+
+
+def thermal_ports(ns: int, nb: int, n_slider: int, n_base: int, fields: bool):
+    """Inputs and outputs of a thermal component: ``ns``/``nb`` contact nodes, ``n_slider``/
+    ``n_base`` mesh nodes (the full fields, with ``fields``)."""
+    inputs = (
+        Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
+        Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
+        Port("v", "slider.contact", (ns,), "m/s", "slip speed (sign ignored)"),
+        Port("X", "slider", (1,), "m", "offset of the slider frame along the base"),
+    )
+    outputs = [
+        Port("T_slider", "slider.contact", (ns,), "K", "slider contact temperature"),
+        Port("T_base", "base.contact", (nb,), "K", "base contact temperature"),
+        Port("a", "slider.contact", (ns,), "1", "fraction of the flux into the slider"),
+        Port("heat_slider", "slider", (1,), "W/m", "heat rate into the slider"),
+        Port("heat_base", "base", (1,), "W/m", "heat rate into the base"),
+        Port("heat_friction", "interface", (1,), "W/m", "frictional power integral of mu p |v|"),
+    ]
+    if fields:
+        outputs += [Port("T_slider_field", "slider.nodes", (n_slider,), "K"),
+                    Port("T_base_field", "base.nodes", (n_base,), "K")]
+    return inputs, tuple(outputs)
+
+
 class HeatBody:
     """Linear conduction ``M dT/dt + (K - C) T = F`` on one body; F on the contact nodes.
 
@@ -120,17 +162,11 @@ class ThermalComponent(NativeComponent):
     fields: also output the full nodal fields ``T_slider_field``, ``T_base_field``.
     """
 
-
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
                  scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
                  name: str = "thermal"):
-        if partition not in partition_laws.LAWS:
-            raise ValueError(f"partition {partition!r}; expected one of {partition_laws.LAWS}")
-        if scheme not in SCHEMES:
-            raise ValueError(f"thermal scheme {scheme!r}; expected one of {SCHEMES}")
-        if not T0 > 0:
-            raise ValueError(f"initial temperature T0 = {T0} K must be > 0")
+        check_options(partition, scheme, T0)
         self.name, self.partition, self.scheme, self.T0 = name, partition, scheme, float(T0)
         self.slider_material = slider_material
         self.slider = HeatBody(slider_mesh, [slider_material] * slider_mesh.t.shape[1])
@@ -143,24 +179,8 @@ class ThermalComponent(NativeComponent):
         self.slider_x, self.base_x = xs, base_mesh.p[0, self.base.nodes]
         self.slider_length = float(np.ptp(xs))
         ns, nb = xs.size, self.base_x.size
-        self.inputs = (
-            Port("p", "slider.contact", (ns,), "Pa", "contact pressure"),
-            Port("mu", "slider.contact", (ns,), "1", "friction coefficient"),
-            Port("v", "slider.contact", (ns,), "m/s", "slip speed (sign ignored)"),
-            Port("X", "slider", (1,), "m", "offset of the slider frame along the base"),
-        )
-        outs = [
-            Port("T_slider", "slider.contact", (ns,), "K", "slider contact temperature"),
-            Port("T_base", "base.contact", (nb,), "K", "base contact temperature"),
-            Port("a", "slider.contact", (ns,), "1", "fraction of the flux into the slider"),
-            Port("heat_slider", "slider", (1,), "W/m", "heat rate into the slider"),
-            Port("heat_base", "base", (1,), "W/m", "heat rate into the base"),
-            Port("heat_friction", "interface", (1,), "W/m", "frictional power integral of mu p |v|"),
-        ]
-        if fields:
-            outs += [Port("T_slider_field", "slider.nodes", (slider_mesh.p.shape[1],), "K"),
-                     Port("T_base_field", "base.nodes", (base_mesh.p.shape[1],), "K")]
-        self.outputs = tuple(outs)
+        self.inputs, self.outputs = thermal_ports(ns, nb, slider_mesh.p.shape[1],
+                                                  base_mesh.p.shape[1], fields)
         self._in = {"p": np.zeros(ns), "mu": np.zeros(ns), "v": np.zeros(ns), "X": np.zeros(1)}
         self.initialize(0.0)
 
@@ -177,7 +197,7 @@ class ThermalComponent(NativeComponent):
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
         s = self._state
-        load_s, load_b, a, q_total = self.contact_loads()
+        load_s, load_b, q_total, a = self.contact_loads()
         bdf2 = self.scheme == "bdf2" and s["Ts_prev"].size > 0
         Ts = self.slider.step(s["Ts"], s["Ts_prev"] if bdf2 else None, dt, s["dt_prev"][0], load_s)
         Tb = self.base.step(s["Tb"], s["Tb_prev"] if bdf2 else None, dt, s["dt_prev"][0], load_b)
@@ -204,15 +224,9 @@ class ThermalComponent(NativeComponent):
     # -- physics --------------------------------------------------------------------------
     def partition_factor(self, v: np.ndarray, X: float) -> np.ndarray:
         """Fraction ``a`` of the flux into the slider at each slider contact node (DESIGN.md 2)."""
-        under = self._under(X)[1]
-        k_b = self._surface_props[0, under]
-        s = self.slider_material
-        if self.partition == "eq21":
-            return partition_laws.eq21(v, s.k, s.diffusivity, k_b, self.slider_length)
-        if self.partition == "blok-jaeger":
-            kappa_b = self._surface_props[1, under]
-            return partition_laws.blok_jaeger(v, s.k, k_b, kappa_b, self.slider_length)
-        return partition_laws.effusivity(s.effusivity, self._surface_props[2, under])
+        k_b, kappa_b, e_b = self._surface_props[:, self._under(X)[1]]
+        return partition_laws.factor(self.partition, v, self.slider_material, k_b, kappa_b, e_b,
+                                     self.slider_length)
 
     def base_material_under(self, x: np.ndarray) -> list[Material]:
         """Base material of the surface facet under each point x (m, base frame)."""
@@ -231,14 +245,11 @@ class ThermalComponent(NativeComponent):
         return self._under_value
 
     def contact_loads(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-        """Nodal heat rates (W/m) into slider and base contact nodes, a, and total frictional power."""
+        """Nodal heat rates (W/m) into slider and base contact nodes, total frictional power (W/m),
+        and a."""
         p, mu, v, X = (self._in[k] for k in ("p", "mu", "v", "X"))
-        q = mu * np.maximum(p, 0.0) * np.abs(v)
         a = self.partition_factor(v, X[0])
-        power = self.slider.weights * q
-        to_slider = a * power
-        to_base = self._under(X[0])[0].to_base(power - to_slider)
-        return to_slider, to_base, a, float(power.sum())
+        return (*frictional_loads(p, mu, v, a, self.slider.weights, self._under(X[0])[0]), a)
 
     def stored_heat(self) -> tuple[float, float]:
         """Heat stored above T0 in slider and base (J/m)."""
