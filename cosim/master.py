@@ -163,6 +163,7 @@ class Master:
         self.timings.update(acceleration=0.0, rollback=0.0, observers=0.0)
         self.windows: list[Window] = []
         self.rejected = 0
+        self._last_error = ""
         self._history: list[tuple[float, np.ndarray]] = []  # (dt, converged x) of the last windows
 
     # -- clock ----------------------------------------------------------------------------
@@ -252,6 +253,9 @@ class Master:
                             c.restore_state(tok)
                 self._sweep(t, dt, x)
                 H = self._vector()
+                if not np.all(np.isfinite(H)):
+                    raise ComponentError(f"non-finite values in {self._non_finite(H)} at "
+                                         f"t = {t + dt:.6g} s")
                 res, done = self._measure(x, H)
                 residuals.append(res)
                 if explicit or done:
@@ -330,6 +334,11 @@ class Master:
                        self.settings.atol.get(self.groups[f], 0.0))
             parts.append(np.full(v.size, size if size > 0 else 1.0))
         return np.concatenate(parts) if parts else np.zeros(0)
+
+    def _non_finite(self, x: np.ndarray) -> str:
+        """Names of the coupled fields of x that hold NaN or inf."""
+        parts = self._unpack(x)
+        return ", ".join(f for f in self.coupled if not np.all(np.isfinite(parts[f])))
 
     def _measure(self, x: np.ndarray, H: np.ndarray) -> tuple[dict[str, float], bool]:
         """Residual per group (max |H - x| / tolerance; <= 1 is converged) and whether all are."""

@@ -320,6 +320,31 @@ def test_component_that_always_fails_gives_coupling_error():
     assert master.windows == []
 
 
+class Blowup(LinearOde):
+    """A LinearOde whose output turns to NaN for dt > dt_limit, without raising."""
+
+    def __init__(self, *args, dt_limit=math.inf, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.dt_limit = dt_limit
+
+    def do_step(self, t, dt):
+        super().do_step(t, dt)
+        if dt > self.dt_limit:
+            self._state["z"][:] = np.nan
+
+
+def test_non_finite_outputs_are_a_failed_window_not_an_accepted_one():
+    X = LinearOde(STIFF.A1, STIFF.B1, STIFF.x0, name="X")
+    for scheme in ("gauss-seidel", "explicit"):
+        Y = Blowup(STIFF.A2, STIFF.B2, STIFF.y0, name="Y", dt_limit=0.015)
+        master, _ = run(STIFF, 0.1, dt=0.04, dt_max=0.04, scheme=scheme, components=(X, Y))
+        assert master.rejected > 0 and all(w.dt <= 0.015 for w in master.windows)
+        Y = Blowup(STIFF.A2, STIFF.B2, STIFF.y0, name="Y", dt_limit=0.0)
+        master = make_master(STIFF, Settings(dt=0.01, scheme=scheme), components=(X, Y))
+        with pytest.raises(CouplingError, match="non-finite values in y"):
+            master.run(0.0, 0.1)
+
+
 def test_component_that_breaks_later_keeps_the_accepted_windows():
     X, Y = fragile_pair(fail_from=0.2)
     rec = Recorder()
