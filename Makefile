@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= results/paper
 
-.PHONY: all setup fmus external-fmu run test test-slow bench docs clean
+.PHONY: all setup fmus external-fmu run test test-slow bench docs studies clean
 
 all: run
 
@@ -28,6 +28,12 @@ external-fmu: $(STAMP)
 # Documentation generated from the code: the scenario keys.
 docs: $(STAMP)
 	$(BIN)/python -c "from cosim.scenario import write_scenario_docs; write_scenario_docs()"
+
+# The full accuracy and stability studies (about 3 + 4 minutes on 2 cores) -> docs/accuracy.md
+studies: fmus
+	$(BIN)/tribosim study convergence scenarios/reference.toml --out results/studies/convergence
+	$(BIN)/tribosim study stiffness scenarios/reference.toml --out results/studies/stiffness
+	$(BIN)/tribosim study docs results/studies/convergence --out results/studies/stiffness
 
 # The main job: the paper's glass vs no-glass batch on the default 2D scene.
 run: fmus

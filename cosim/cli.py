@@ -75,6 +75,28 @@ def _report(args) -> int:
     return 0
 
 
+def _study(args) -> int:
+    from cosim import studies
+
+    run = {"convergence": studies.convergence_study, "stiffness": studies.stiffness_study}
+    if args.kind == "docs":
+        print(studies.write_accuracy_docs(args.scenario, args.out))
+        return 0
+
+    def progress(done, total, result):
+        if not args.quiet:
+            s = result["summary"]
+            print(f"[{done}/{total}] {result['case']['name']}: {s.get('status')} "
+                  f"{s.get('wall_time_s', 0.0):.1f} s", file=sys.stderr, flush=True)
+
+    run[args.kind](args.scenario, args.out, reduced=args.reduced, workers=args.workers,
+                   progress=progress)
+    if not args.quiet:
+        out = Path(args.out)
+        print(f"report: {out / 'report.md'}\ntable:  {out / 'study.csv'}\ndata:   {out / 'study.h5'}")
+    return 0
+
+
 def _validate(args) -> int:
     from cosim.validate import validate_file
 
@@ -129,6 +151,18 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scenario key, as for run (repeatable)")
     v.set_defaults(func=_validate)
+    st = sub.add_parser("study", help="accuracy-vs-cost and stability studies of a scenario")
+    st.add_argument("kind", choices=("convergence", "stiffness", "docs"),
+                    help="convergence: error against run time; stiffness: stability map; docs: "
+                         "write docs/accuracy.md from a convergence folder (SCENARIO) and a "
+                         "stiffness folder (--out)")
+    st.add_argument("scenario", help="scenario TOML file (for docs: the convergence study folder)")
+    st.add_argument("--out", required=True, help="output folder (for docs: the stiffness folder)")
+    st.add_argument("--reduced", action="store_true",
+                    help="the reduced form run by the tests (minutes instead of a quarter hour)")
+    st.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    st.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    st.set_defaults(func=_study)
     rp = sub.add_parser("report", help="rebuild figures, VTU files and summary.json from results.h5")
     rp.add_argument("dirs", nargs="+", help="run folders (each holding results.h5)")
     rp.add_argument("--quiet", action="store_true", help="print nothing but errors")

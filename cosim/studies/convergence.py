@@ -1,0 +1,419 @@
+"""The convergence study: error against run time of coupling schemes, time windows,
+tolerances and mesh levels; observed orders.
+
+See :mod:`cosim.studies` for what the studies do.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .common import (COMMON, Case, ERROR_KEYS, LABEL_OFFSETS, OUTCOMES, SCHEMES, SCHEME_COLOURS,
+                     SCHEME_LABELS, SCHEME_MARKERS, TARGET_ERROR, _cost_to, _dt_text, _errors,
+                     _fmt, _log_axes, _md_table, _n, _pyplot, _rel, _richardson, _run_all,
+                     _run_metrics, _save, _scenario_info, _slope, _successive_orders, _write_h5,
+                     _write_tables, classify)
+
+
+def convergence_plan(reduced: bool = False) -> dict:
+    """Grids of the convergence study (full, or the reduced form the tests run)."""
+    if reduced:
+        return {"study": "convergence", "level": 0, "t_end": 2.5, "dts": [0.02, 0.01, 0.005], "rtol": 1e-6,
+                "ref_dt": 0.00125, "ref_rtol": 1e-8, "rtols": [1e-3], "rtol_dt": 0.01,
+                "levels": [0, 1], "level_ref": 2, "level_dt": 0.01, "budget_s": 300.0}
+    return {"study": "convergence", "level": 1, "t_end": None, "dts": [0.04, 0.02, 0.01, 0.005, 0.0025, 0.00125],
+            # explicit needs a smaller Δt to reach the 1e-3 target: one more point for it
+            "extra_dts": {"explicit": [0.000625]},
+            "rtol": 1e-6, "ref_dt": 0.000625, "ref_rtol": 1e-8, "rtols": [1e-2, 1e-3, 1e-4, 1e-8],
+            "rtol_dt": 0.01, "levels": [0, 1, 2], "level_ref": 3, "level_dt": 0.01,
+            "budget_s": 1800.0}
+
+
+def _convergence_cases(plan: dict) -> list[Case]:
+    cases: dict[tuple, Case] = {}
+    t_end, L = plan["t_end"], plan["level"]
+
+    def add(groups, scheme, dt, rtol, level, name):
+        c = Case(name, tuple(groups), scheme, dt, rtol, level, t_end)
+        old = cases.get(c.key())
+        if old is None:
+            cases[c.key()] = c
+        else:
+            cases[c.key()] = Case(old.name, old.groups + tuple(groups), scheme, dt, rtol, level, t_end)
+
+    add(["reference"], "gs-iqn-ils", plan["ref_dt"], plan["ref_rtol"], L,
+        f"reference-dt{_dt_text(plan['ref_dt'])}")
+    add(["reference-companion"], "gs-iqn-ils", 2 * plan["ref_dt"], plan["ref_rtol"], L,
+        f"reference-dt{_dt_text(2 * plan['ref_dt'])}")
+    for scheme in SCHEMES:
+        for dt in [*plan["dts"], *plan.get("extra_dts", {}).get(scheme, [])]:
+            add(["dt"], scheme, dt, plan["rtol"], L, f"{scheme}-dt{_dt_text(dt)}-L{L}")
+    for rtol in plan["rtols"]:
+        add(["tolerance"], "gs-iqn-ils", plan["rtol_dt"], rtol, L,
+            f"gs-iqn-ils-dt{_dt_text(plan['rtol_dt'])}-rtol{rtol:g}-L{L}")
+    add(["tolerance"], "gs-iqn-ils", plan["rtol_dt"], plan["rtol"], L,
+        f"gs-iqn-ils-dt{_dt_text(plan['rtol_dt'])}-L{L}")
+    for level in [*plan["levels"], plan["level_ref"]]:
+        add(["mesh-reference" if level == plan["level_ref"] else "mesh"], "gs-iqn-ils",
+            plan["level_dt"], plan["rtol"], level, f"gs-iqn-ils-dt{_dt_text(plan['level_dt'])}-L{level}")
+    return list(cases.values())
+
+
+def convergence_study(scenario_path, out_dir, reduced: bool = False, workers: int = 2,
+                      progress=None) -> dict:
+    """Run the convergence (error vs cost) study of ``scenario_path`` into ``out_dir``.
+
+    Writes study.h5, study.csv, report.md, work_precision.png and orders.png; returns the
+    analysis (orders, cost to 1e-3 wear error per scheme, references, output paths).
+    """
+    from ..scenario import load_scenario
+
+    started = time.perf_counter()
+    scenario_path, out = Path(scenario_path).resolve(), Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plan = convergence_plan(reduced)
+    base = load_scenario(scenario_path, list(COMMON))
+    if plan["t_end"] is None:
+        plan["t_end"] = base.get("loading.t_end")
+    plan.update(scenario=str(scenario_path), reduced=reduced, workers=workers,
+                frequency_Hz=base.get("loading.frequency"))
+    cases = _convergence_cases(plan)
+    plan["cases"] = len(cases)
+    results = _run_all(cases, scenario_path, out, workers, plan["budget_s"], progress)
+    plan["run_wall_time_s"] = time.perf_counter() - started
+    return _postprocess_convergence(results, plan, out)
+
+
+def _postprocess_convergence(results: dict, plan: dict, out: Path) -> dict:
+    """Errors, classification, analysis, tables, figures and report of a convergence study."""
+    from ..scenario import load_scenario
+
+    info = _scenario_info(load_scenario(plan["scenario"], list(COMMON)))
+    rows = _rows(results, info)
+    by_group = lambda g: [r for r in rows if g in r["groups"].split(";")]  # noqa: E731
+    ref_row = by_group("reference")[0]
+    comp_row = by_group("reference-companion")[0]
+    mesh_ref = by_group("mesh-reference")[0]
+    T0 = info["T0"]
+    for r in rows:
+        r["outcome"], guards = classify(r, results[r["name"]]["hist"], None, info["t_slide"])
+        r["guards"] = "; ".join(guards)
+    temporal = None
+    if ref_row["outcome"] == "ok" and comp_row["outcome"] == "ok":
+        temporal = _richardson({"row": ref_row, "hist": results[ref_row["name"]]["hist"]},
+                               {"row": comp_row, "hist": results[comp_row["name"]]["hist"]})
+    spatial = {"row": mesh_ref, "hist": results[mesh_ref["name"]]["hist"]}
+    empty = {"row": {}, "hist": {}}
+    for r in rows:
+        groups = set(r["groups"].split(";"))
+        hist = results[r["name"]]["hist"]
+        if groups & {"mesh", "mesh-reference"}:
+            tmp = dict(r)
+            _errors(tmp, hist, spatial, T0)
+            for k in ERROR_KEYS:
+                r[f"{k}_spatial"] = tmp[k]
+        if groups & {"dt", "tolerance", "reference", "reference-companion"}:
+            r["reference"] = "temporal (Richardson)" if temporal else "none: the temporal reference failed"
+            _errors(r, hist, temporal or empty, T0)
+        else:
+            r["reference"] = "spatial"
+            for k in ERROR_KEYS:
+                r[k] = r[f"{k}_spatial"]
+    analysis = _convergence_analysis(rows, plan, ref_row, comp_row, mesh_ref, temporal, info)
+    analysis["wall_time_s"] = plan["run_wall_time_s"]
+    _write_tables(rows, out)
+    figures = {"work_precision": str(_work_precision_figure(rows, analysis, plan, out / "work_precision.png")),
+               "orders": str(_orders_figure(rows, analysis, plan, out / "orders.png"))}
+    analysis["figures"] = figures
+    _write_h5(out / "study.h5", "convergence", plan, rows, results, analysis)
+    (out / "report.md").write_text(_convergence_report(rows, analysis, plan))
+    analysis["outputs"] = {k: str(out / k) for k in ("study.h5", "study.csv", "report.md")}
+    return analysis
+
+
+def _rows(results: dict, info: dict) -> list[dict]:
+    rows = [_run_metrics(results[name], info) for name in results]
+    rows.sort(key=lambda r: (list(SCHEMES).index(r["scheme"]), -r["dt_s"], -r["rtol"], r["level"]))
+    return rows
+
+
+def _convergence_analysis(rows, plan, ref_row, comp_row, mesh_ref, temporal, info) -> dict:
+    a: dict = {"study": "convergence", "target_error": TARGET_ERROR}
+    a["temporal_reference"] = {
+        "run": ref_row["name"], "companion": comp_row["name"], "scheme": "gs-iqn-ils",
+        "dt_s": plan["ref_dt"], "companion_dt_s": 2 * plan["ref_dt"], "rtol": plan["ref_rtol"],
+        "level": plan["level"], "t_end_s": plan["t_end"], "outcome": ref_row["outcome"],
+        "correction": "one Richardson step of order 1: x* = 2 x(dt_ref) - x(2 dt_ref)",
+        "midpoint_wear_slider_m": temporal["row"]["midpoint_wear_slider_m"] if temporal else None,
+        "midpoint_wear_base_m": temporal["row"]["midpoint_wear_base_m"] if temporal else None,
+        "estimated_error_of_plain_reference": max(
+            _rel(ref_row[k], temporal["row"][k]) for k in ("midpoint_wear_slider_m",
+                                                           "midpoint_wear_base_m")) if temporal else None,
+        "wall_time_s": ref_row["wall_time_s"] + comp_row["wall_time_s"]}
+    a["spatial_reference"] = {"run": mesh_ref["name"], "level": plan["level_ref"],
+                              "dt_s": plan["level_dt"], "rtol": plan["rtol"], "scheme": "gs-iqn-ils",
+                              "element_length_m": mesh_ref["element_length_m"],
+                              "outcome": mesh_ref["outcome"], "wall_time_s": mesh_ref["wall_time_s"]}
+    dt_rows = [r for r in rows if "dt" in r["groups"].split(";")]
+    orders, costs, cpu = {}, {}, {}
+    for scheme in SCHEMES:
+        mine = sorted([r for r in dt_rows if r["scheme"] == scheme and r["outcome"] == "ok"],
+                      key=lambda r: -r["dt_s"])
+        dts = [r["dt_s"] for r in mine]
+        orders[scheme] = {
+            "wear": _slope(dts, [r["err_wear"] for r in mine]),
+            "wear_slider": _slope(dts, [r["err_wear_slider"] for r in mine]),
+            "wear_base": _slope(dts, [r["err_wear_base"] for r in mine]),
+            "peak_T": _slope(dts, [r["err_peak_T"] for r in mine]),
+            "volume": _slope(dts, [r["err_volume"] for r in mine]),
+            "successive_slider": _successive_orders([r["midpoint_wear_slider_m"] for r in mine]),
+            "successive_base": _successive_orders([r["midpoint_wear_base_m"] for r in mine]),
+            "dts": dts, "errors": [r["err_wear"] for r in mine],
+            "wall_times": [r["wall_time_s"] for r in mine]}
+        costs[scheme] = _cost_to(mine)
+        cpu[scheme] = _cost_to(mine, time_key="cpu_time_s")
+    a["orders_dt"] = orders
+    a["cost_to_target"] = costs
+    a["cpu_cost_to_target"] = cpu
+    best_cpu = {s: c["wall_time_s"] for s, c in cpu.items() if math.isfinite(c["wall_time_s"])}
+    if best_cpu and "explicit" in best_cpu:
+        b = min(best_cpu, key=best_cpu.get)
+        a["cpu_cheapest_to_target"] = b
+        a["cpu_factor_over_explicit"] = best_cpu["explicit"] / best_cpu[b]
+    reached = {s: c["wall_time_s"] for s, c in costs.items() if math.isfinite(c["wall_time_s"])}
+    if reached:
+        best = min(reached, key=reached.get)
+        a["cheapest_to_target"] = best
+        a["cheapest_wall_time_s"] = reached[best]
+        a["factor_over_explicit"] = (reached["explicit"] / reached[best]
+                                     if "explicit" in reached else None)
+    mesh_rows = sorted([r for r in rows if "mesh" in r["groups"].split(";")], key=lambda r: r["level"])
+    le = [r["element_length_m"] for r in mesh_rows]
+    spatial_err = [r["err_wear_spatial"] for r in mesh_rows]
+    seq = mesh_rows + [mesh_ref]
+    a["orders_h"] = {
+        "levels": [r["level"] for r in mesh_rows], "element_length_m": le,
+        "errors": spatial_err,
+        "errors_slider": [r["err_wear_slider_spatial"] for r in mesh_rows],
+        "errors_base": [r["err_wear_base_spatial"] for r in mesh_rows],
+        "errors_peak_T": [r["err_peak_T_spatial"] for r in mesh_rows],
+        "wear": _slope(le, spatial_err),
+        "wear_slider": _slope(le, [r["err_wear_slider_spatial"] for r in mesh_rows]),
+        "wear_base": _slope(le, [r["err_wear_base_spatial"] for r in mesh_rows]),
+        "successive_slider": _successive_orders([r["midpoint_wear_slider_m"] for r in seq]),
+        "successive_base": _successive_orders([r["midpoint_wear_base_m"] for r in seq]),
+        "wall_times": [r["wall_time_s"] for r in seq]}
+    tol_rows = sorted([r for r in rows if "tolerance" in r["groups"].split(";")], key=lambda r: -r["rtol"])
+    a["tolerance"] = [{"rtol": r["rtol"], "err_wear": r["err_wear"], "iterations_mean": r["iterations_mean"],
+                       "wall_time_s": r["wall_time_s"]} for r in tol_rows]
+    a["outcomes"] = {o: sum(r["outcome"] == o for r in rows) for o in OUTCOMES}
+    a["expected_order_dt"] = 1
+    a["expected_order_reason"] = (
+        "the wear FMUs are Co-Simulation components that hold their inputs over a window: their "
+        "step is a first-order (Euler-type) step of dh/dt = k' p |v| / H; the thermal component "
+        "is BDF2 (order 2) and the structural one is quasi-static, so the coupled scheme is "
+        "limited to the wear component's order 1 (explicit coupling adds a lag error of the same "
+        "order)")
+    return a
+
+
+def _work_precision_figure(rows, a, plan, path: Path) -> Path:
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2))
+    dt_rows = [r for r in rows if "dt" in r["groups"].split(";") and r["outcome"] == "ok"]
+    for ax, key, what in ((axes[0], "err_wear", "relative midpoint wear error (max over t, both bodies)"),
+                          (axes[1], "err_peak_T", "relative error of the peak temperature rise")):
+        for scheme in SCHEMES:
+            mine = sorted([r for r in dt_rows if r["scheme"] == scheme
+                           and math.isfinite(r[key]) and r[key] > 0], key=lambda r: -r["dt_s"])
+            if not mine:
+                continue
+            w, e = [r["wall_time_s"] for r in mine], [r[key] for r in mine]
+            ax.loglog(w, e, marker=SCHEME_MARKERS[scheme], color=SCHEME_COLOURS[scheme],
+                      label=SCHEME_LABELS[scheme])
+            for r in mine if scheme != "gs-aitken" else []:  # Aitken's errors equal IQN-ILS's
+                ax.annotate(f"{r['dt_s'] * 1e3:g}", (r["wall_time_s"], r[key]), fontsize=7,
+                            textcoords="offset points", xytext=LABEL_OFFSETS[scheme],
+                            color=SCHEME_COLOURS[scheme])
+        tol = [r for r in rows if "tolerance" in r["groups"].split(";") and "dt" not in r["groups"].split(";")
+               and r["outcome"] == "ok" and math.isfinite(r[key]) and r[key] > 0]
+        if tol:
+            ax.scatter([r["wall_time_s"] for r in tol], [r[key] for r in tol], marker="x", color="k",
+                       zorder=5, label=f"GS IQN-ILS, rtol sweep at Δt = {plan['rtol_dt'] * 1e3:g} ms")
+            for k, r in enumerate(sorted(tol, key=lambda r: r["wall_time_s"])):
+                ax.annotate(f"rtol {r['rtol']:g}", (r["wall_time_s"], r[key]), fontsize=6.5,
+                            textcoords="offset points", xytext=(-20, 8 + 8 * k) if k % 2 else (-20, -12 - 8 * k),
+                            arrowprops={"arrowstyle": "-", "color": "0.6", "lw": 0.5})
+        ax.set_xlabel("wall time of the run (s, one core each)")
+        ax.set_ylabel(what)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].axhline(TARGET_ERROR, color="grey", ls="--", lw=1)
+    for scheme, c in a["cost_to_target"].items():
+        if math.isfinite(c["wall_time_s"]):
+            extrapolated = "extrapolated" in c["how"]
+            axes[0].plot([c["wall_time_s"]], [TARGET_ERROR], marker="*", ms=14,
+                         color="white" if extrapolated else SCHEME_COLOURS[scheme],
+                         markeredgecolor=SCHEME_COLOURS[scheme], markeredgewidth=1.5, zorder=6)
+    axes[0].plot([], [], marker="*", ls="", color="grey", ms=12, label="cost to 1e-3 (hollow: extrapolated)")
+    axes[0].annotate("target 1e-3", (0.0, TARGET_ERROR), xycoords=("axes fraction", "data"), fontsize=8,
+                     textcoords="offset points", xytext=(4, 4), color="grey")
+    axes[0].legend(fontsize=8, loc="upper right")
+    for ax in axes:
+        _log_axes(ax)
+    axes[0].set_title("Work–precision: midpoint wear (point labels: Δt in ms; Aitken's errors = IQN-ILS's)",
+                      fontsize=10)
+    axes[1].set_title("Work–precision: peak contact temperature rise")
+    ref = a["temporal_reference"]
+    fig.suptitle(f"Convergence study, f = {plan['frequency_Hz']:g} Hz, mesh level {plan['level']}, "
+                 f"t_end = {plan['t_end']:g} s; reference GS IQN-ILS Δt = {ref['dt_s'] * 1e3:g} ms, "
+                 f"rtol = {ref['rtol']:g} (+ Richardson)", fontsize=10)
+    return _save(fig, path, plt)
+
+
+def _guide(ax, x, y0, x0, order, label, y_min=0.0, at_end=False):
+    """A reference slope through (x0, y0) over the range of x, cut where it falls below y_min;
+    labelled at its small end (or its large end with ``at_end``)."""
+    lo = max(min(x), x0 * (y_min / y0) ** (1.0 / order)) if y_min > 0 else min(x)
+    x = np.array([lo, max(x)])
+    ax.loglog(x, y0 * (x / x0) ** order, color="grey", ls=":" if order == 2 else "--", lw=1)
+    xl = x[1] if at_end else x[0]
+    ax.annotate(label, (xl, y0 * (xl / x0) ** order), fontsize=8, color="grey",
+                textcoords="offset points", xytext=(-40, 2) if at_end else (2, -10))
+
+
+def _orders_figure(rows, a, plan, path: Path) -> Path:
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5.2))
+    ax = axes[0]
+    anchor, e_min = None, math.inf
+    for scheme, o in a["orders_dt"].items():
+        ok = [(d, e) for d, e in zip(o["dts"], o["errors"]) if math.isfinite(e) and e > 0]
+        if not ok:
+            continue
+        d, e = zip(*ok)
+        e_min = min(e_min, min(e))
+        ax.loglog(np.array(d) * 1e3, e, marker=SCHEME_MARKERS[scheme], color=SCHEME_COLOURS[scheme],
+                  label=f"{SCHEME_LABELS[scheme]}: slope {_fmt(o['wear'], 3)}")
+        if scheme == "gs-iqn-ils":
+            anchor = (d[0] * 1e3, e[0], [x * 1e3 for x in d])
+    if anchor:
+        _guide(ax, anchor[2], anchor[1], anchor[0], 1, "order 1", e_min / 2)
+        _guide(ax, anchor[2], anchor[1], anchor[0], 2, "order 2", e_min / 2)
+    ax.set(xlabel="time window Δt (ms)", ylabel="relative midpoint wear error (max over t, both bodies)",
+           title=f"Error vs Δt (mesh level {plan['level']}; reference Δt = {plan['ref_dt'] * 1e3:g} ms)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    h = a["orders_h"]
+    le = np.array(h["element_length_m"]) * 1e3
+    for key, label, marker in (("errors_slider", "slider midpoint wear", "o"),
+                               ("errors_base", "base midpoint wear", "s"),
+                               ("errors_peak_T", "peak temperature rise", "^")):
+        e = np.array(h[key], dtype=float)
+        ok = np.isfinite(e) & (e > 0)
+        if ok.sum():
+            ax.loglog(le[ok], e[ok], marker=marker, label=f"{label}: slope {_fmt(_slope(le[ok], e[ok]), 3)}")
+    e = np.array(h["errors"], dtype=float)
+    ok = np.isfinite(e) & (e > 0)
+    if ok.sum():
+        floor = np.nanmin([np.nanmin(np.array(h[k], dtype=float)) for k in ("errors_slider", "errors_base")])
+        _guide(ax, le[ok], e[ok][-1], le[ok][-1], 1, "order 1", floor / 2, at_end=True)
+        _guide(ax, le[ok], e[ok][-1], le[ok][-1], 2, "order 2", floor / 2, at_end=True)
+    for x, lev in zip(le, h["levels"]):
+        ax.annotate(f"level {lev}", (x, ax.get_ylim()[0]), fontsize=7, textcoords="offset points",
+                    xytext=(-12, 4))
+    ax.set(xlabel="contact element length h (mm)",
+           ylabel="relative error against the finest level (max over t)",
+           title=f"Error vs h (Δt = {plan['level_dt'] * 1e3:g} ms; reference: level {plan['level_ref']})")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    for ax in axes:
+        _log_axes(ax)
+    axes[1].set_xticks(le, [f"{x:g}" for x in le])
+    axes[1].xaxis.set_minor_formatter(__import__("matplotlib.ticker", fromlist=["NullFormatter"]).NullFormatter())
+    return _save(fig, path, plt)
+
+
+def _reading(a: dict) -> str:
+    """The work-precision reading in one paragraph, from the analysis (or its JSON)."""
+    costs = {s: {k: (_n(v) if k in ("wall_time_s", "dt_s") else v) for k, v in c.items()}
+             for s, c in a["cost_to_target"].items()}
+    best = a.get("cheapest_to_target")
+    if best is None:
+        return "No scheme reached the 1e-3 relative wear error within the Δt grid."
+    text = (f"**{SCHEME_LABELS[best]}** reaches a {TARGET_ERROR:g} relative midpoint wear error "
+            f"cheapest: {a['cheapest_wall_time_s']:.3g} s of wall time "
+            f"({costs[best]['how']}, at Δt ≈ {_fmt(costs[best].get('dt_s', math.nan) * 1e3)} ms)")
+    exp = costs.get("explicit", {})
+    if a.get("factor_over_explicit") and best != "explicit":
+        text += (f"; explicit coupling needs {exp['wall_time_s']:.3g} s ({exp['how']}, Δt ≈ "
+                 f"{_fmt(exp.get('dt_s', math.nan) * 1e3)} ms), **{a['factor_over_explicit']:.2g}× "
+                 f"more**.")
+    elif best == "explicit":
+        text += "; explicit coupling itself is the cheapest."
+    else:
+        text += f"; explicit coupling did not reach it ({exp.get('how', 'no run')})."
+    others = [f"{SCHEME_LABELS[s]} {_fmt(c['wall_time_s'])} s ({c['how']})" for s, c in costs.items()
+              if s not in (best, "explicit")]
+    if others:
+        text += " Others: " + "; ".join(others) + "."
+    if a.get("cpu_cheapest_to_target"):
+        text += (f" Measured in CPU time of the worker processes instead (less sensitive to what "
+                 f"else runs on the machine), the cheapest is {SCHEME_LABELS[a['cpu_cheapest_to_target']]}, "
+                 f"{_n(a['cpu_factor_over_explicit']):.2g}× cheaper than explicit.")
+    return text
+
+
+def _convergence_report(rows, a, plan) -> str:
+    ref, sref = a["temporal_reference"], a["spatial_reference"]
+    L = ["# Convergence study: error against cost", "",
+         f"Scenario `{plan['scenario']}`{' (reduced form)' if plan['reduced'] else ''}, "
+         f"f = {plan['frequency_Hz']:g} Hz, t_end = {plan['t_end']:g} s, {plan['cases']} runs on "
+         f"{plan['workers']} worker(s), {a['wall_time_s']:.0f} s in all.", "",
+         "## References", "",
+         f"- **Temporal** (scheme, Δt and tolerance grids): `{ref['run']}` — GS + IQN-ILS, mesh level "
+         f"{ref['level']}, Δt = {ref['dt_s'] * 1e3:g} ms, rtol = {ref['rtol']:g}, corrected by one "
+         f"Richardson step with `{ref['companion']}` (Δt = {ref['companion_dt_s'] * 1e3:g} ms): "
+         f"{ref['correction']}. The correction (the plain reference's own estimated error) is "
+         f"{_fmt(ref['estimated_error_of_plain_reference'])} relative.",
+         f"- **Spatial** (mesh grid): `{sref['run']}` — mesh level {sref['level']} (contact element "
+         f"{_fmt(sref['element_length_m'] * 1e3)} mm), Δt = {sref['dt_s'] * 1e3:g} ms, rtol = "
+         f"{sref['rtol']:g}; each level's error is taken at the same Δt, so the temporal error cancels "
+         "to leading order.", "",
+         "Errors: midpoint wear = max over the window ends of |h − h_ref| / max h_ref, the worse of "
+         "the two bodies; worn volume = final ∫h dx per unit depth, worse body; peak temperature = "
+         "relative error of the peak contact temperature rise above T0, worse body.", "",
+         "## Reading", "", _reading(a), "",
+         "## Observed orders", "",
+         f"Expected temporal order: {a['expected_order_dt']} — {a['expected_order_reason']}.", ""]
+    lines = []
+    for s, o in a["orders_dt"].items():
+        lines.append([SCHEME_LABELS[s], _fmt(o["wear"], 3), _fmt(o["wear_slider"], 3),
+                      _fmt(o["wear_base"], 3), _fmt(o["peak_T"], 3),
+                      ", ".join(_fmt(x, 2) for x in o["successive_slider"])])
+    L += _md_table(["scheme", "order in Δt (wear)", "slider", "base", "peak T",
+                    "successive orders, slider (ref.-free)"], lines)
+    h = a["orders_h"]
+    L += ["", f"Order in h (levels {h['levels']} against level {sref['level']}): wear "
+          f"{_fmt(h['wear'], 3)} (slider {_fmt(h['wear_slider'], 3)}, base {_fmt(h['wear_base'], 3)}); "
+          f"reference-free successive orders slider {', '.join(_fmt(x, 2) for x in h['successive_slider'])}, "
+          f"base {', '.join(_fmt(x, 2) for x in h['successive_base'])}.", "",
+          "![work-precision](work_precision.png)", "", "![orders](orders.png)", "", "## Runs", ""]
+    lines = [[r["name"], r["scheme"], _fmt(r["dt_s"] * 1e3), f"{r['rtol']:g}", r["level"], r["outcome"],
+              _fmt(r["wall_time_s"]), r["windows"], _fmt(r["iterations_mean"]), r["rejected_windows"],
+              _fmt(r["midpoint_wear_slider_m"] * 1e6, 5), _fmt(r["midpoint_wear_base_m"] * 1e6, 5),
+              _fmt(r["err_wear"]), _fmt(r["err_volume"]), _fmt(r["err_peak_T"]), r["reference"]]
+             for r in rows]
+    L += _md_table(["run", "scheme", "Δt (ms)", "rtol", "level", "outcome", "wall (s)", "windows",
+                    "it/window", "rejected", "h_s mid (µm)", "h_b mid (µm)", "err wear", "err volume",
+                    "err peak T", "reference"], lines)
+    return "\n".join(L) + "\n"
+
+
+# -- the stiffness study ------------------------------------------------------------------------
+
+
