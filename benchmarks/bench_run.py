@@ -39,10 +39,11 @@ def report(summary: dict, batch_s: float, workers: int) -> str:
     parts = [("set-up (meshes, operators, factorisations, condensation, FMUs)", t["setup"])]
     parts += [(f"component `{name}`", t[name]) for name in COMPONENTS if name in t]
     parts += [("master: acceleration", t["acceleration"]), ("master: rollback", t["rollback"])]
-    accounted = sum(v for _, v in parts) + t["observers"] + t.get("figures", 0.0)
+    accounted = sum(v for _, v in parts) + t["observers"] + t.get("figures", 0.0) + t.get("vtu", 0.0)
     parts += [("master: the rest of the loop (gather, scatter, convergence tests)",
                summary["wall_time_s"] - accounted),
-              ("recording (results.h5)", t["observers"]), ("figures", t.get("figures", 0.0))]
+              ("recording (results.h5)", t["observers"]), ("figures (5 PNGs)", t.get("figures", 0.0)),
+              ("VTU snapshots", t.get("vtu", 0.0))]
     lines = [
         "## Coupled runs (`benchmarks/bench_run.py`)",
         "",
