@@ -384,7 +384,7 @@ class StructuralComponent(NativeComponent):
     def solve(self, t: float) -> dict[str, np.ndarray]:
         """Contact state at time t (s) for the current inputs."""
         k = self.kinematics
-        m, A, _, mu, sign = self._contact_operator(k.X(t), k.V(t))
+        m, A, mu, sign = self._contact_operator(k.X(t), k.V(t))
         Ts, Tb = self._temperatures()
         us_th = self.slider.thermal_normal_displacement(Ts)
         ub_th = self.base.thermal_normal_displacement(Tb)
@@ -400,7 +400,7 @@ class StructuralComponent(NativeComponent):
                 "newton_iterations": np.array([its])}
 
     def _contact_operator(self, X: float, V: float):
-        """Interface map, gap-per-pressure matrix A (m/Pa), friction weights and coefficient at
+        """Interface map, gap-per-pressure matrix A (m/Pa), friction coefficient and direction at
         offset X (m) and sliding speed V (m/s); cached, since every iteration of a window reuses it."""
         if self._operator_key == (X, V):
             return self._operator
@@ -416,7 +416,7 @@ class StructuralComponent(NativeComponent):
         A = Cs[ns:, :ns] * gx + Cs[ns:, ns:] * w
         A += (P @ (P @ Cb[nb:, :nb].T).T) * gx + (P @ (P @ Cb[nb:, nb:].T).T) * w
         self._operator_key = (X, V)
-        self._operator = (m, A, gx, mu, sign)
+        self._operator = (m, A, mu, sign)
         return self._operator
 
     def _newton(self, A: np.ndarray, g_rigid: np.ndarray, Y: float, p0: np.ndarray):

@@ -286,9 +286,10 @@ class Master:
     def _sweep(self, t: float, dt: float, x: np.ndarray) -> None:
         """One pass over the stages; the lagged fields are read from the iterate x."""
         iterate = self._unpack(x)
-        start = dict(self.fields)
+        jacobi = self.settings.scheme == "jacobi"
+        start = dict(self.fields) if jacobi else None
         for i, st in enumerate(self.stages):
-            view = start if self.settings.scheme == "jacobi" else self.fields
+            view = start if jacobi else self.fields
             if self._lagged[i]:
                 view = {**view, **{f: iterate[f] for f in self._lagged[i]}}
             self._run_stage(st, view, t, dt)

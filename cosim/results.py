@@ -38,7 +38,6 @@ class Recorder:
         self.scene, self.path, self.flush_every = scene, Path(path), flush_every
         self.snapshot_times = sorted(scene.scenario.get("output.snapshots"))
         self.snapshots: dict[float, dict[str, np.ndarray]] = {}
-        self.rows = 0
         self._rows: list[dict] = []  # buffered windows, written every flush_every
         self._residuals: list[dict] = []
         self._residual_count = 0
@@ -74,7 +73,6 @@ class Recorder:
 
     def window(self, master, record) -> None:
         sc, fl = self.scene, master.fields
-        self.rows += 1
         t_end = record.t + record.dt
         row = {"windows/t": t_end, "windows/dt": record.dt,
                "windows/error_estimate": record.error_estimate, "windows/seconds": record.seconds,

@@ -137,14 +137,15 @@ def test_a_coupling_failure_keeps_what_was_computed(tmp_path):
 
 
 def test_jacobi_coupling_reaches_the_gauss_seidel_fixed_point(tmp_path):
-    short = COARSE + ["loading.t_end=2.5", "output.snapshots=[2.0]", "coupling.rtol=1e-8"]
+    # Jacobi lags every field an iteration and needs shorter windows than Gauss-Seidel at the
+    # onset of sliding; at 2.5 ms neither cuts a window, so both take the same windows and must
+    # reach the same fixed point in each
+    short = COARSE + ["loading.t_end=2.0", "output.snapshots=[2.0]", "coupling.rtol=1e-8",
+                      "coupling.dt=0.0025", "output.vtu=false"]
     gs = run_scenario(load_scenario("scenarios/glass.toml", short), tmp_path / "gs")
     jac = run_scenario(load_scenario("scenarios/glass.toml", short + ["coupling.scheme=jacobi"]),
                        tmp_path / "jacobi")
-    assert jac["status"] == "ok" and jac["iterations_mean"] > gs["iterations_mean"]
-    # Jacobi converges more slowly; where it needs more than max_iterations (at the start of
-    # sliding) strict convergence cuts the step, so the two runs differ by the first-order time
-    # error of those few shorter windows, not by their fixed points
-    tol = 1e-5 if jac["rejected_windows"] == 0 else 1e-2
+    assert jac["status"] == "ok" and jac["rejected_windows"] == gs["rejected_windows"] == 0
+    assert jac["windows"] == gs["windows"] and jac["iterations_mean"] > gs["iterations_mean"]
     for key in ("midpoint_wear_slider_m", "midpoint_wear_base_m", "max_temperature_slider_K"):
-        assert jac[key] == pytest.approx(gs[key], rel=tol), key
+        assert jac[key] == pytest.approx(gs[key], rel=1e-6), key
