@@ -152,20 +152,29 @@ def test_a_coupling_failure_keeps_what_was_computed(tmp_path):
 
 
 def test_jacobi_coupling_reaches_the_gauss_seidel_fixed_point(tmp_path):
-    # Jacobi lags every field an iteration and needs shorter windows than Gauss-Seidel at the
-    # onset of sliding; at 2.5 ms neither cuts a window, so both take the same windows and must
-    # reach the same fixed point in each. Measured relative differences: 1.6e-10 (slider wear),
-    # 3.8e-10 (base wear), 1.1e-11 (temperature); asserted 1e-8 (was 1e-6, and in effect
-    # pytest.approx's default abs=1e-12 m: 2e-4 of the 5 nm base wear), the coupling rtol: each
-    # run stops within about rtol of the fixed point, so a bound at 3x the measured agreement
-    # would assert more than the convergence test guarantees. Jacobi stopped at rtol 1e-6
-    # differs by 3.4e-8 and fails
+    # Jacobi lags every field an iteration, so its first iterates can be far from the fixed
+    # point: near t = 2 s its second iterate sends a glass temperature negative, the wear FMU
+    # refuses it and the window is cut (machine-dependent: on some numpy/BLAS builds it is not).
+    # Wherever both schemes took the same windows they must reach the same fixed point in each:
+    # compared at the last window the two runs share. Measured relative differences: 1.6e-10
+    # (slider wear), 3.8e-10 (base wear), 1.1e-11 (temperature); asserted 1e-8, the coupling
+    # rtol: each run stops within about rtol of the fixed point, so a bound at 3x the measured
+    # agreement would assert more than the convergence test guarantees. Jacobi stopped at rtol
+    # 1e-6 differs by 3.4e-8 and fails
     short = COARSE + ["loading.t_end=2.0", "output.snapshots=[2.0]", "coupling.rtol=1e-8",
                       "coupling.dt=0.0025", "output.vtu=false"]
     gs = run_scenario(load_scenario("scenarios/glass.toml", short), tmp_path / "gs")
     jac = run_scenario(load_scenario("scenarios/glass.toml", short + ["coupling.scheme=jacobi"]),
                        tmp_path / "jacobi")
-    assert jac["status"] == "ok" and jac["rejected_windows"] == gs["rejected_windows"] == 0
-    assert jac["windows"] == gs["windows"] and jac["iterations_mean"] > gs["iterations_mean"]
-    for key in ("midpoint_wear_slider_m", "midpoint_wear_base_m", "max_temperature_slider_K"):
-        assert jac[key] == pytest.approx(gs[key], rel=1e-8, abs=0), (key, jac[key] / gs[key] - 1)
+    assert jac["status"] == "ok" and gs["rejected_windows"] == 0
+    assert jac["iterations_mean"] > gs["iterations_mean"]
+    with h5py.File(tmp_path / "gs" / "results.h5") as a, \
+            h5py.File(tmp_path / "jacobi" / "results.h5") as b:
+        ta, tb = a["windows/t"][:], b["windows/t"][:]
+        n = min(ta.size, tb.size)
+        shared = int(np.argmax(ta[:n] != tb[:n])) if np.any(ta[:n] != tb[:n]) else n
+        assert shared >= 0.9 * ta.size, (shared, ta.size)  # the schemes share most windows
+        last = shared - 1
+        for key in ("h_slider", "h_base", "T_slider"):
+            va, vb = a[f"midpoint/{key}"][last], b[f"midpoint/{key}"][last]
+            assert vb == pytest.approx(va, rel=1e-8, abs=0), (key, ta[last], vb / va - 1)
