@@ -8,7 +8,7 @@ OUT    ?= results/paper
 # default run with it (benchmarks/bench_baseline.py)
 BASELINE ?= 8fbf6d0
 
-.PHONY: all setup fmus external-fmu run run-3d run-width test test-slow bench bench-3d docs studies clean
+.PHONY: all setup fmus external-fmu run run-3d run-width test test-slow bench bench-3d docs studies validation clean
 
 all: run
 
@@ -38,6 +38,12 @@ studies: fmus
 	$(BIN)/tribosim study stiffness scenarios/reference.toml --out results/studies/stiffness
 	$(BIN)/tribosim study docs results/studies/convergence --out results/studies/stiffness
 
+# Validation against the McColl 2004 fretting experiment (about 3 minutes on one core):
+# runs scenarios/validation/mccoll2004_fretting.toml, writes docs/validation.md and its figures.
+validation: fmus
+	$(BIN)/tribosim run scenarios/validation/mccoll2004_fretting.toml --out results/validation/mccoll2004 --quiet --overwrite
+	$(BIN)/python -m cosim.post.validation results/validation/mccoll2004 --out docs/validation.md
+
 # The main job: the paper's glass vs no-glass batch on the default 2D scene.
 run: fmus
 	$(BIN)/tribosim batch scenarios/paper_batch.toml --out $(OUT) --overwrite
@@ -61,6 +67,7 @@ bench: fmus
 	$(BIN)/python benchmarks/bench_fmu.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_fe.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_run.py --out docs/benchmarks.md
+	$(BIN)/python benchmarks/bench_validation.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_baseline.py --baseline $(BASELINE) --out docs/benchmarks.md
 
 # 3D costs: three levels with the growth exponent, the sparse solvers, one full run (~30 min).

@@ -1,27 +1,43 @@
 """ALE wear front: the worn contact surface of one body recedes, the interior mesh follows.
 
 DESIGN.md section 2, "Wear front (ALE)". The recession ``h`` (m) on the ``contact`` boundary
-(y = 0) moves the slider's surface up (+y, its material lies above) and the base's surface down
+moves the slider's surface up (+y, its material lies above) and the base's surface down
 (-y, its material lies below). The far boundary (slider ``top``, base ``bottom``) stays fixed,
 the sides ``left``/``right`` keep their shape: every node moves along y only, so x never changes.
 Interior nodes follow by harmonic extension: the y-displacement ``d`` (m) solves Laplace's
 equation with ``d = +-h`` on the contact, ``d = 0`` on the far boundary and a natural condition
-on the sides; the Laplacian is assembled and factorised once, on the reference mesh.
+on the sides; the Laplacian is assembled and factorised once per reference mesh.
 
 The physics components re-assemble their operators only when the surface has moved, since the
 last assembly, by more than ``threshold`` times the height of the adjacent contact-row element
 (:meth:`AleMesh.needs_reassembly`, :meth:`AleMesh.mark_assembled`); until then the pending
-recession enters through the gap alone.
+recession enters through the gap alone. The node positions are therefore only needed at a
+re-assembly: they are computed then (and on request, :attr:`AleMesh.coords`), checked for
+inverted elements, and the mass audit, which is linear in h, costs a dot product per step; at
+each re-assembly it is checked against the area the built mesh has really lost.
 
-Units: lengths in m, areas per unit depth in m^2 (2D), mesh velocity in m/s.
+Large wear (issue 12): the mesh quality is the smallest ratio, over every element corner, of
+its Jacobian now to the one of the original mesh (1 for a rigid shift, 0 at an inversion; it
+falls where the harmonic extension squeezes the elements under a deep, narrow scar). Where it
+falls below ``remesh_quality`` at a re-assembly, the body is re-meshed: every column of nodes
+(same x) is mapped linearly from its original extent onto its present one (the worn surface to
+the far boundary), so each element regains its original shape up to its column's stretch, and
+the harmonic extension goes on from this new reference mesh. The boundary, hence the body's
+area, is unchanged by a re-mesh, so the audit (swept area against the integral of h) holds
+through it.
+
+Units: lengths in m, areas per unit depth in m^2 (2D; volumes in m^3 in 3D), mesh velocity in
+m/s.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .contract import ComponentError, NativeComponent, Port
-from .fe import Factorization, boundary_weights, contact_nodes, scalar_basis
+from .fe import Factorization, contact_nodes, projected_weights, scalar_basis
 
 BODIES = {"slider": ("top", 1.0), "base": ("bottom", -1.0)}  # far boundary, direction of motion
 
@@ -32,44 +48,83 @@ def _shoelace(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return 0.5 * np.sum(xc * np.roll(y, -1, axis=0) - np.roll(xc, -1, axis=0) * y, axis=0)
 
 
+def _corner_jacobians(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Signed corner Jacobians (m^2) of quadrilaterals (vertices in order): (4, n_elements)."""
+    dx, dy = np.roll(x, -1, axis=0) - x, np.roll(y, -1, axis=0) - y
+    return np.roll(dx, 1, axis=0) * dy - np.roll(dy, 1, axis=0) * dx
+
+
+@dataclass(frozen=True)
+class _Reference:
+    """A reference mesh of the harmonic extension: node heights ``y`` (m), the recession ``h0``
+    (m) already in them, the factorised Laplacian on the free nodes, the lifting of the contact
+    values, and the audit's linear functional: swept area = ``swept0 - g_eff . d_contact``."""
+
+    y: np.ndarray
+    h0: np.ndarray
+    factor: object
+    K_contact: object
+    swept0: float
+    g_eff: np.ndarray
+
+
 class AleMesh(NativeComponent):
     """Mesh motion of one body (``slider`` or ``base``) under the wear recession of its contact.
 
     mesh: skfem quadrilateral mesh of the body with boundaries ``contact``, ``top``/``bottom``,
     ``left``, ``right`` (:func:`components.geometry.build_meshes`).
     threshold: fraction (1) of the adjacent element height the surface may move between two
-    assemblies of the physics operators. solver: ``A -> factorisation`` of the Laplacian
+    assemblies of the physics operators.
+    remesh_quality: re-mesh the body at a re-assembly where the mesh quality (see the module)
+    falls below this (0: never). solver: ``A -> factorisation`` of the Laplacian
     (:mod:`components.solvers`).
+
+    The element geometry is behind a few methods that a body of other elements overrides
+    (:class:`components.ale3d.AleMesh3D`): :meth:`held_nodes`, :meth:`signed_measures`,
+    :meth:`corner_jacobians`, :meth:`measure_gradient`, :meth:`contact_facet_measures`,
+    :meth:`contact_weights`.
 
     Input ``h`` (m): recession on the contact nodes sorted by x; it may never decrease.
     Outputs: ``h_pending`` (m) = h - h at the last assembly; ``swept_area`` (m^2) = reference
-    minus current mesh area; ``worn_area`` (m^2) = integral of h (trapezoidal); ``reassemble`` (1):
-    1.0 when the surface has moved past the threshold since the last assembly.
+    minus current mesh area; ``worn_area`` (m^2) = integral of h over x (trapezoidal: the area a
+    y-motion by h sweeps, also on a curved surface); ``reassemble`` (1): 1.0 when the surface
+    has moved past the threshold since the last assembly; ``quality`` (1): the mesh quality at
+    the last assembly; ``remeshes`` (count).
     Attributes ``coords`` (m, (2, n_nodes)) and ``velocity`` (m/s, nodal) are the mesh of the last
     step, for ``move_mesh`` of the physics components.
     """
 
-    def __init__(self, mesh, body: str, threshold: float = 0.05, name: str | None = None,
-                 solver=Factorization):
+    def __init__(self, mesh, body: str, threshold: float = 0.05, remesh_quality: float = 0.0,
+                 name: str | None = None, solver=Factorization):
         if body not in BODIES:
             raise ValueError(f"ALE body {body!r}; expected 'slider' or 'base'")
         if not threshold > 0:
             raise ValueError(f"ALE threshold = {threshold} must be > 0")
-        from skfem.models.poisson import laplace
-
+        if not 0 <= remesh_quality < 1:
+            raise ValueError(f"ALE remesh_quality = {remesh_quality} must lie in [0, 1)")
         far, self.sign = BODIES[body]
         self.name = name or f"ale_{body}"
-        self.mesh, self.body, self.threshold = mesh, body, float(threshold)
+        self.mesh, self.body = mesh, body
+        self.threshold, self.remesh_quality = float(threshold), float(remesh_quality)
+        self.solver = solver
         self.nodes = contact_nodes(mesh)
-        self.weights = boundary_weights(mesh, self.nodes)
+        self.weights = self.contact_weights()
         self.height = float(np.ptp(mesh.p[1]))
+        self._far = np.unique(mesh.facets[:, mesh.boundaries[far]])
         held = np.union1d(self.nodes, self.held_nodes(far))
         self._free = np.setdiff1d(np.arange(mesh.p.shape[1]), held)
-        K = laplace.assemble(scalar_basis(mesh)).tocsr()
-        K_free = K[self._free]
-        self._factor = solver(K_free[:, self._free])
-        self._K_contact = K_free[:, self.nodes]  # lifting of the contact values onto the free DOFs
-        self.measure_elements()
+        self._orientation = np.sign(self.signed_measures(mesh.p))
+        self._jacobian0 = self._orientation * self.corner_jacobians(mesh.p)
+        # x (and z) never change, so each element's measure is linear in its nodes' y
+        self._area_gradient = self.measure_gradient()
+        # contact-row elements, their contact facets' sizes and the contact positions of their nodes
+        facets = mesh.boundaries["contact"]
+        self._row = mesh.f2t[0, facets]
+        corners = mesh.facets[:, facets]
+        self._row_width = self.contact_facet_measures(corners)
+        position = np.full(mesh.p.shape[1], -1)
+        position[self.nodes] = np.arange(self.nodes.size)
+        self._row_nodes = position[corners]
         nc = self.nodes.size
         location = f"{body}.contact"
         self.inputs = (Port("h", location, (nc,), "m", "wear recession (never decreasing)"),)
@@ -78,47 +133,78 @@ class AleMesh(NativeComponent):
             Port("swept_area", body, (1,), "m^2", "reference minus current mesh area"),
             Port("worn_area", body, (1,), "m^2", "integral of h over the contact"),
             Port("reassemble", body, (1,), "1", "1 when the operators need re-assembly"),
+            Port("quality", body, (1,), "1", "mesh quality at the last assembly"),
+            Port("remeshes", body, (1,), "1", "re-meshes so far"),
         )
         self._in = {"h": np.zeros(nc)}
         self._heights = None  # (contact heights of the assembled mesh, element heights): a cache
+        self._references = {0: self._reference(mesh.p[1].copy(), np.zeros(nc))}
+        self._coords_cache = None  # (h, reference index, coords)
         self.initialize(0.0)
+
+    # -- element geometry (2D quadrilaterals; AleMesh3D: hexahedra) ---------------------------
+    def contact_weights(self) -> np.ndarray:
+        """Weights (m per contact node) with ``weights @ h`` the area a y-motion by h sweeps:
+        the x-projection of the contact facets (nodes move along y; exact on a curved surface)."""
+        return projected_weights(self.mesh, self.nodes)
 
     def held_nodes(self, far: str) -> np.ndarray:
         """Nodes held at zero motion besides the contact: those of the far boundary ``far``."""
         return np.unique(self.mesh.facets[:, self.mesh.boundaries[far]])
 
-    def measure_elements(self) -> None:
-        """The reference mesh's element measures: the area gradient (exact swept area), the
-        motion below which no element can invert, and the contact-row elements with their
-        contact facets' widths (m) and node positions among the contact nodes."""
+    def signed_measures(self, coords: np.ndarray) -> np.ndarray:
+        """Signed area (m^2) of every element at node coordinates ``coords`` (m)."""
+        t = self.mesh.t
+        return _shoelace(coords[0, t], coords[1, t])
+
+    def corner_jacobians(self, coords: np.ndarray) -> np.ndarray:
+        """Signed corner Jacobians (m^2), (corners, elements), at ``coords`` (m)."""
+        t = self.mesh.t
+        return _corner_jacobians(coords[0, t], coords[1, t])
+
+    def measure_gradient(self) -> np.ndarray:
+        """d(mesh area)/d(y_k) (m) for every node: with x fixed each element's area is linear in
+        its nodes' y, ``(x_{k-1} - x_{k+1}) / 2`` per vertex, summed into one nodal gradient."""
         mesh = self.mesh
-        x, y = mesh.p[0, mesh.t], mesh.p[1, mesh.t]
-        self._area0 = _shoelace(x, y)
-        self._orientation = np.sign(self._area0)
-        # x never changes, so each element's area is linear in its nodes' y-displacements:
-        # d(area)/d(y_k) = (x_{k-1} - x_{k+1}) / 2 per vertex, summed into one nodal gradient
-        self._area_gradient = np.zeros(mesh.p.shape[1])
-        np.add.at(self._area_gradient, mesh.t,
-                  0.5 * self._orientation * (np.roll(x, 1, axis=0) - np.roll(x, -1, axis=0)))
-        # no element can invert while every displacement is below a quarter of the smallest
-        # element height (the extension is harmonic: interior displacements stay below max h)
-        self._safe_motion = 0.25 * float(np.min(np.abs(self._area0) / np.ptp(x, axis=0)))
-        # contact-row elements, their contact facets' widths and the contact positions of their nodes
-        facets = mesh.boundaries["contact"]
-        self._row = mesh.f2t[0, facets]
-        ends = mesh.facets[:, facets]
-        self._row_width = np.abs(np.diff(mesh.p[0, ends], axis=0))[0]
-        position = np.full(mesh.p.shape[1], -1)
-        position[self.nodes] = np.arange(self.nodes.size)
-        self._row_nodes = position[ends]
+        x = mesh.p[0, mesh.t]
+        g = np.zeros(mesh.p.shape[1])
+        np.add.at(g, mesh.t, 0.5 * self._orientation * (np.roll(x, 1, axis=0) - np.roll(x, -1, axis=0)))
+        return g
+
+    def contact_facet_measures(self, corners: np.ndarray) -> np.ndarray:
+        """Width (m) of each contact facet given by its corner nodes (corners, facets)."""
+        return np.abs(np.diff(self.mesh.p[0, corners], axis=0))[0]
+
+    def _reference(self, y: np.ndarray, h0: np.ndarray) -> _Reference:
+        """Factorise the Laplacian on the mesh with node heights y (m) holding the recession h0."""
+        from skfem.models.poisson import laplace
+
+        mesh = self._with_heights(y)
+        K = laplace.assemble(scalar_basis(mesh)).tocsr()
+        K_free = K[self._free]
+        factor = self.solver(K_free[:, self._free])
+        K_contact = K_free[:, self.nodes]  # lifting of the contact values onto the free DOFs
+        g = self._area_gradient
+        z = factor.solve(g[self._free])  # adjoint: grad . d = g_eff . d_contact
+        g_eff = g[self.nodes] - K_contact.T @ z
+        return _Reference(y, h0.copy(), factor, K_contact,
+                          -float(g @ (y - self.mesh.p[1])), g_eff)
+
+    def _with_heights(self, y: np.ndarray):
+        import dataclasses
+
+        p = self.mesh.p.copy()
+        p[1] = y
+        return dataclasses.replace(self.mesh, doflocs=p)
 
     # -- contract -------------------------------------------------------------------------
     def initialize(self, t0: float) -> None:
         self.t = float(t0)
         nc, p = self.nodes.size, self.mesh.p
-        self._state = {"t": np.array([self.t]), "h": np.zeros(nc), "coords": p.copy(),
-                       "velocity": np.zeros_like(p), "h_assembled": np.zeros(nc),
-                       "coords_assembled": p.copy(), "areas": np.zeros(2)}
+        self._state = {"t": np.array([self.t]), "h": np.zeros(nc), "h_prev": np.zeros(nc),
+                       "dt": np.ones(1), "h_assembled": np.zeros(nc),
+                       "coords_assembled": p.copy(), "areas": np.zeros(2),
+                       "reference": np.zeros(1), "quality": np.ones(1), "remeshes": np.zeros(1)}
 
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
@@ -129,30 +215,47 @@ class AleMesh(NativeComponent):
             raise ComponentError(f"{self.name}: the recession decreased at contact node {i} "
                                  f"(x = {self.mesh.p[0, self.nodes[i]]} m): h = {h[i]} m "
                                  f"< {s['h'][i]} m reached before")
-        coords, areas = self._move(h)
-        s.update(t=np.array([t + dt]), h=h.copy(), velocity=(coords - s["coords"]) / dt,
-                 coords=coords, areas=areas)
+        deep = np.flatnonzero(h >= self.height)
+        if deep.size:
+            i = int(deep[0])
+            e = int(self._row[np.flatnonzero(np.any(self._row_nodes == i, axis=0))[0]])
+            raise ComponentError(f"{self.name}: recession h = {h[i]} m at contact node {i} "
+                                 f"(x = {self.mesh.p[0, self.nodes[i]]} m) reaches through the "
+                                 f"{self.body} (height {self.height} m) at element {e}")
+        ref = self._references[int(s["reference"][0])]
+        swept = ref.swept0 - float(ref.g_eff @ (self.sign * (h - ref.h0)))
+        new = dict(s, t=np.array([t + dt]), h=h.copy(), h_prev=s["h"].copy(), dt=np.array([dt]),
+                   areas=np.array([swept, self.weights @ h]))
+        if bool(np.any(h - s["h_assembled"] > self.threshold * self.element_heights())):
+            new.update(self._prepare_assembly(h, new))  # refuses an inverted mesh
+        self._state = new
         self.t = t + dt
 
     def get_outputs(self) -> dict[str, np.ndarray]:
         s = self._state
         return {"h_pending": s["h"] - s["h_assembled"], "swept_area": s["areas"][:1].copy(),
                 "worn_area": s["areas"][1:].copy(),
-                "reassemble": np.array([float(self.needs_reassembly())])}
+                "reassemble": np.array([float(self.needs_reassembly())]),
+                "quality": s["quality"].copy(), "remeshes": s["remeshes"].copy()}
 
     def terminate(self) -> None:
-        self._factor = None
+        self._references.clear()
+        self._coords_cache = None
 
     # -- mesh motion ----------------------------------------------------------------------
     @property
     def coords(self) -> np.ndarray:
         """Node coordinates (m) reached by the last step, shape (2, n_nodes)."""
-        return self._state["coords"].copy()
+        s = self._state
+        return self._coords(s["h"], int(s["reference"][0])).copy()
 
     @property
     def velocity(self) -> np.ndarray:
-        """Nodal mesh velocity (m/s) over the last step, shape (2, n_nodes)."""
-        return self._state["velocity"].copy()
+        """Nodal mesh velocity (m/s) of the contact's motion over the last step, (2, n_nodes)."""
+        s = self._state
+        w = np.zeros_like(self.mesh.p)
+        w[1] = self._extension(self.sign * (s["h"] - s["h_prev"]), int(s["reference"][0]))
+        return w / s["dt"][0]
 
     @property
     def assembled_coords(self) -> np.ndarray:
@@ -164,49 +267,94 @@ class AleMesh(NativeComponent):
         """Recession (m) already in the assembled mesh, on the contact nodes."""
         return self._state["h_assembled"].copy()
 
-    def _move(self, h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Node coordinates (m) for the recession h, and [swept area, worn area] (m^2).
-
-        Refuses a recession that reaches the body's height or inverts an element (area or a
-        corner Jacobian not positive).
-        """
-        deep = np.flatnonzero(h >= self.height)
-        if deep.size:
-            i = int(deep[0])
-            e = int(self._row[np.flatnonzero(np.any(self._row_nodes == i, axis=0))[0]])
-            raise ComponentError(f"{self.name}: recession h = {h[i]} m at contact node {i} "
-                                 f"(x = {self.mesh.p[0, self.nodes[i]]} m) reaches through the "
-                                 f"{self.body} (height {self.height} m) at element {e}")
+    def _extension(self, d_contact: np.ndarray, reference: int) -> np.ndarray:
+        """Harmonic extension (m, every node) of the contact values d_contact (far nodes 0)."""
+        ref = self._references[reference]
         d = np.zeros(self.mesh.p.shape[1])
-        d[self.nodes] = self.sign * h
-        d[self._free] = self._factor.solve(-(self._K_contact @ d[self.nodes]))
-        swept = -float(self._area_gradient @ d)  # exact: the measure is linear in y
-        coords = self.mesh.p.copy()
-        coords[1] += d
-        if np.max(np.abs(d)) > self._safe_motion:
-            self._check_inversion(d, h)
-        return coords, np.array([swept, self.weights @ h])
+        d[self.nodes] = d_contact
+        d[self._free] = ref.factor.solve(-(ref.K_contact @ d_contact))
+        return d
 
-    def _check_inversion(self, d: np.ndarray, h: np.ndarray) -> None:
-        """Refuse a mesh displacement d (m) that inverts an element (area or corner Jacobian <= 0)."""
-        x, y = self.mesh.p[0, self.mesh.t], self.mesh.p[1, self.mesh.t]
-        area = self._orientation * (self._area0 + _shoelace(x, d[self.mesh.t]))
-        # a bilinear quad is inverted where its Jacobian is not positive: check it at the corners
-        y = y + d[self.mesh.t]
-        dx, dy = np.roll(x, -1, axis=0) - x, np.roll(y, -1, axis=0) - y
-        corner = self._orientation * (np.roll(dx, 1, axis=0) * dy - np.roll(dy, 1, axis=0) * dx)
-        inverted = np.flatnonzero((area <= 0) | np.any(corner <= 0, axis=0))
-        if inverted.size:
-            e = int(inverted[0])
-            # the most worn contact node under/over the element (nearest to it, if none is)
-            xc = self.mesh.p[0, self.nodes]
-            apart = np.maximum(np.maximum(x[:, e].min() - xc, xc - x[:, e].max()), 0.0)
-            near = np.flatnonzero(apart == apart.min())
-            i = int(near[np.argmax(h[near])])
-            raise ComponentError(f"{self.name}: recession h = {h[i]} m at contact node {i} "
-                                 f"(x = {self.mesh.p[0, self.nodes[i]]} m) inverts {self.body} "
-                                 f"element {e} (area {area[e]} m^2, smallest corner Jacobian "
-                                 f"{corner[:, e].min()} m^2)")
+    def _coords(self, h: np.ndarray, reference: int) -> np.ndarray:
+        """Node coordinates (m) for the recession h on reference mesh ``reference`` (cached)."""
+        cache = self._coords_cache
+        if cache is not None and cache[1] == reference and np.array_equal(cache[0], h):
+            return cache[2]
+        ref = self._references[reference]
+        coords = self.mesh.p.copy()
+        coords[1] = ref.y + self._extension(self.sign * (h - ref.h0), reference)
+        self._coords_cache = (h.copy(), reference, coords)
+        return coords
+
+    def _prepare_assembly(self, h: np.ndarray, state: dict) -> dict:
+        """The state entries of a step that ends past the threshold: the mesh for the
+        re-assembly is checked (refused if inverted), and re-meshed if its quality is low."""
+        reference = int(state["reference"][0])
+        coords = self._coords(h, reference)
+        quality = self.quality(coords)
+        if quality <= 0:
+            self._refuse_inversion(coords, h)
+        self._check_audit(coords, float(state["areas"][0]))
+        out = {"quality": np.array([quality])}
+        if quality < self.remesh_quality:
+            y = self._column_mapped(coords[1])
+            index = max(self._references) + 1
+            self._references[index] = self._reference(y, h)
+            remeshed = self._coords(h, index)
+            out.update(reference=np.array([float(index)]), remeshes=state["remeshes"] + 1,
+                       quality=np.array([self.quality(remeshed)]))
+        return out
+
+    def area(self, coords: np.ndarray) -> float:
+        """Area (m^2; the volume in 3D) of the mesh at node coordinates ``coords`` (m)."""
+        return float(np.sum(self._orientation * self.signed_measures(coords)))
+
+    def _check_audit(self, coords: np.ndarray, swept: float) -> None:
+        """The swept area the audit reports must be what the mesh at ``coords`` lost: checked on
+        the mesh itself whenever it is built (a re-assembly), to round-off."""
+        lost = self.area(self.mesh.p) - self.area(coords)
+        if abs(lost - swept) > 1e-9 * max(abs(swept), 1e-12 * self.area(self.mesh.p)):
+            raise ComponentError(f"{self.name}: the mesh lost {lost} m^2 but the audit says "
+                                 f"{swept} m^2: the mesh motion is inconsistent")
+
+    def quality(self, coords: np.ndarray) -> float:
+        """Smallest ratio, over every element corner, of its Jacobian at ``coords`` (m) to the
+        original mesh's (1: unchanged shape; <= 0: inverted)."""
+        J = self._orientation * self.corner_jacobians(coords)
+        return float(np.min(J / self._jacobian0))
+
+    def _column_mapped(self, y_now: np.ndarray) -> np.ndarray:
+        """Node heights (m) of the re-meshed body: each column of nodes (same x) mapped linearly
+        from its original extent onto its present one (worn surface to far boundary)."""
+        p = self.mesh.p
+        across = np.delete(p, 1, axis=0).T  # x (and z): a column's nodes share them
+        columns, column_of = np.unique(across, axis=0, return_inverse=True)
+        column_of = column_of.ravel()
+        surface, far = np.full(columns.size, -1), np.full(columns.size, -1)
+        surface[column_of[self.nodes]] = self.nodes
+        far[column_of[self._far]] = self._far
+        if np.any(surface < 0) or np.any(far < 0):
+            raise ComponentError(f"{self.name}: cannot re-mesh the {self.body}: its nodes do not "
+                                 "form columns from the contact to the far boundary")
+        s, f = surface[column_of], far[column_of]
+        scale = (y_now[s] - p[1, f]) / (p[1, s] - p[1, f])
+        return p[1, f] + (p[1] - p[1, f]) * scale
+
+    def _refuse_inversion(self, coords: np.ndarray, h: np.ndarray) -> None:
+        """Raise for the first inverted element of ``coords`` (area or corner Jacobian <= 0)."""
+        x = coords[0, self.mesh.t]
+        area = self._orientation * self.signed_measures(coords)
+        corner = self._orientation * self.corner_jacobians(coords)
+        e = int(np.flatnonzero((area <= 0) | np.any(corner <= 0, axis=0))[0])
+        # the most worn contact node under/over the element (nearest to it in x, if none is)
+        xc = self.mesh.p[0, self.nodes]
+        apart = np.maximum(np.maximum(x[:, e].min() - xc, xc - x[:, e].max()), 0.0)
+        near = np.flatnonzero(apart == apart.min())
+        i = int(near[np.argmax(h[near])])
+        raise ComponentError(f"{self.name}: recession h = {h[i]} m at contact node {i} "
+                             f"(x = {self.mesh.p[0, self.nodes[i]]} m) inverts {self.body} "
+                             f"element {e} (area {area[e]} m^2, smallest corner Jacobian "
+                             f"{corner[:, e].min()} m^2)")
 
     def element_heights(self) -> np.ndarray:
         """Height (m) of the assembled mesh at each contact node: the smallest mean height
@@ -214,8 +362,7 @@ class AleMesh(NativeComponent):
         c = self._state["coords_assembled"]
         if self._heights is not None and np.array_equal(self._heights[0], c[1, self.nodes]):
             return self._heights[1]
-        t = self.mesh.t[:, self._row]
-        heights = np.abs(_shoelace(c[0, t], c[1, t])) / self._row_width
+        heights = np.abs(self.signed_measures(c)[self._row]) / self._row_width
         out = np.full(self.nodes.size, np.inf)
         for ends in self._row_nodes:
             np.minimum.at(out, ends, heights)
@@ -232,4 +379,4 @@ class AleMesh(NativeComponent):
         """Record the current mesh as the one the physics operators are assembled on."""
         s = self._state
         s["h_assembled"] = s["h"].copy()
-        s["coords_assembled"] = s["coords"].copy()
+        s["coords_assembled"] = self.coords

@@ -26,13 +26,43 @@ def boundary_weights(mesh, nodes: np.ndarray, boundary: str = "contact") -> np.n
     """Lumped (row-sum) boundary mass of ``nodes`` on ``boundary``: m per node in 2D (m² in 3D).
 
     For linear elements these are the trapezoidal weights, so ``sum(w * f)`` is
-    the exact integral of the piecewise-linear interpolant of f.
+    the exact integral of the piecewise-linear interpolant of f. scikit-fem's FacetBasis finds
+    its quadrature points by inverting the element mapping with Newton's method, which fails on
+    very thin curved elements (a mapped cylinder with 0.5 um surface elements); in 2D the same
+    weights, half of each facet's length at either end, are then taken from the facets directly.
     """
     from skfem import BilinearForm, FacetBasis
 
-    basis = FacetBasis(mesh, scalar_element(mesh), facets=mesh.boundaries[boundary])
+    try:
+        basis = FacetBasis(mesh, scalar_element(mesh), facets=mesh.boundaries[boundary])
+    except Exception:  # noqa: BLE001 -- skfem raises a bare Exception when Newton fails
+        if mesh.p.shape[0] != 2:
+            raise
+        return _facet_lengths(mesh, nodes, boundary, projected=False)
     mass = BilinearForm(lambda u, v, w: u * v).assemble(basis)
     return np.asarray(mass.sum(axis=1)).ravel()[nodes]
+
+
+def _facet_lengths(mesh, nodes: np.ndarray, boundary: str, projected: bool) -> np.ndarray:
+    """Half of each 2D boundary facet's length (or x-extent, ``projected``) added to its two
+    end nodes: weights (m) of ``nodes``."""
+    facets = mesh.facets[:, mesh.boundaries[boundary]]
+    d = np.diff(mesh.p[:, facets], axis=1)[:, 0]
+    half = 0.5 * (np.abs(d[0]) if projected else np.hypot(d[0], d[1]))
+    position = np.full(mesh.p.shape[1], -1)
+    position[nodes] = np.arange(nodes.size)
+    w = np.zeros(nodes.size)
+    np.add.at(w, position[facets[0]], half)
+    np.add.at(w, position[facets[1]], half)
+    return w
+
+
+def projected_weights(mesh, nodes: np.ndarray, boundary: str = "contact") -> np.ndarray:
+    """Weights (m per node, 2D) of ``nodes`` on ``boundary`` for the boundary's projection on x:
+    half the x-extent of each adjacent facet. ``sum(w * h)`` is then exactly the area swept when
+    the boundary moves along y by the piecewise-linear h (on a flat boundary these are the
+    :func:`boundary_weights`, to round-off)."""
+    return _facet_lengths(mesh, nodes, boundary, projected=True)
 
 
 def scalar_element(mesh):

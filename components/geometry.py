@@ -1,23 +1,65 @@
-"""Geometry and meshes of the default 2D scene (DESIGN.md section 3), in metres.
+"""Geometry and meshes of the 2D scenes (DESIGN.md sections 3 and 3b), in metres.
 
 Frame: the base's top (contact) surface is ``y = 0``; the base fills
 ``[-L_b/2, L_b/2] x [-H_b, 0]`` and the slider, in its own frame, fills
-``[-L_s/2, L_s/2] x [0, H_s]`` (its reciprocation X(t) is a rigid shift handled
-by the contact search). The glass strip is a material region
-``[x0, x1] x [-depth, 0]`` of the base.
+``[-L_s/2, L_s/2] x [s(x), H_s]`` (its sliding X(t) is a rigid shift handled by the contact
+search). The glass strip is a material region ``[x0, x1] x [-depth, 0]`` of the base.
+
+Slider shapes (``geometry.slider_shape``): the bottom ``y = s(x)`` (:func:`slider_profile`) is
+
+- ``flat``: a flat punch, ``s = 0`` (the paper);
+- ``rounded``: a flat punch whose edges are circular arcs of radius ``r``:
+  ``s = r - sqrt(r^2 - d^2)``, ``d = max(|x| - (L_s/2 - r), 0)``;
+- ``cylinder``: a cylinder of radius ``R`` cut to ``|x| <= L_s/2`` and flat at its top
+  ``y = H_s`` (where the motion is applied): ``s = R - sqrt(R^2 - x^2)``.
+
+The curved bottom is meshed as such: every node of a slider column at ``x`` moves from its
+flat-block height ``y`` to ``s(x) + y (H_s - s(x)) / H_s``, so the contact nodes lie on the
+surface and the initial gap comes from their heights. The contact model takes the normal as
+``y`` (small slopes), valid where the contact is narrow against the radius (Hertz's own
+assumption, contact width << R).
 
 Meshes are bilinear quadrilaterals (the 2D counterpart of the linear hexahedra
 used in 3D), built on tensor grids whose level-0 lines are graded towards the
-contact surface and pass through every material edge. Level ``L`` splits every
-level-0 interval into ``2**L`` equal parts, so each level halves every element
-size and the grid lines of coarser levels are kept.
+contact surface and pass through every material edge. Along x the slider is uniform over the
+contact zone ``|x| <= zone_half_width`` (0: its whole length) and graded outside; the base is
+uniform over that zone widened by the stroke amplitude, and graded outside. Level ``L`` splits
+every level-0 interval into ``2**L`` equal parts, so each level halves every element size and
+the grid lines of coarser levels are kept.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
+
+from .keys import NONNEG, POSITIVE, Key
+
+SHAPES = ("flat", "rounded", "cylinder")
+ZONE_HERTZ_FACTOR = 3.0  # the cylinder's automatic fine zone: this many Hertz half-widths
+
+SHAPE_KEYS = (
+    Key("geometry.slider_shape", str, SHAPES[0], "",
+        "slider's contact shape: 'flat' punch (the paper), 'rounded' (flat punch with edge "
+        "radius geometry.edge_radius), 'cylinder' (radius geometry.cylinder_radius)",
+        choices=SHAPES),
+    Key("geometry.edge_radius", float, 1e-3, "m", "rounded: radius of the punch's two edges",
+        **POSITIVE),
+    Key("geometry.cylinder_radius", float, 10e-3, "m", "cylinder: radius R of the slider",
+        **POSITIVE),
+    Key("mesh.zone_half_width", float, 0.0, "m",
+        "half-width of the slider's uniformly fine contact zone (the base's is wider by the "
+        "stroke amplitude); 0: the slider's whole length, or for the cylinder "
+        f"{ZONE_HERTZ_FACTOR:g} Hertz half-widths", **NONNEG),
+    Key("mesh.elements_per_half_width", int, 0, "1",
+        "level-0 elements across the expected contact half-width a (the cylinder: Hertz b at "
+        "the largest normal force; the punches: their flat half-width); replaces "
+        "mesh.contact_spacing by a / this and caps mesh.surface_height at it; 0: use "
+        "mesh.contact_spacing", min=0, max=10000),
+)
 
 
 @dataclass(frozen=True)
@@ -33,20 +75,81 @@ class SceneGeometry:
     contact_spacing: float = 0.5e-3  # level-0 element length along the contact (m)
     surface_height: float = 0.1e-3  # level-0 height of the elements at the contact (m)
     grading: float = 1.3  # growth ratio of element sizes away from the contact
+    slider_shape: str = "flat"
+    edge_radius: float = 1e-3  # m, rounded
+    cylinder_radius: float = 10e-3  # m, cylinder
+    zone_half_width: float = 0.0  # m, 0: the slider's whole length
 
     def __post_init__(self):
         for name in ("slider_length", "slider_height", "base_length", "base_height",
-                     "contact_spacing", "surface_height"):
+                     "contact_spacing", "surface_height", "edge_radius", "cylinder_radius"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"geometry.{name} = {getattr(self, name)} m must be > 0")
         if not self.grading >= 1:
             raise ValueError(f"geometry.grading = {self.grading} must be >= 1")
+        problem = shape_problem(self.slider_shape, self.slider_length, self.slider_height,
+                                self.edge_radius, self.cylinder_radius)
+        if problem:
+            raise ValueError(problem)
         if self.glass is not None:
             x0, x1, depth = self.glass
             if not (-self.base_length / 2 <= x0 < x1 <= self.base_length / 2):
                 raise ValueError(f"glass strip x in [{x0}, {x1}] m is not inside the base")
             if not 0 < depth < self.base_height:
                 raise ValueError(f"glass depth {depth} m must lie in (0, base height)")
+
+
+def slider_profile(g: SceneGeometry, x: np.ndarray) -> np.ndarray:
+    """Height (m) of the slider's bottom above y = 0 at x (m, its own frame), by its shape."""
+    x = np.abs(np.asarray(x, dtype=float))
+    if g.slider_shape == "flat":
+        return np.zeros_like(x)
+    r = g.edge_radius if g.slider_shape == "rounded" else g.cylinder_radius
+    d = np.maximum(x - (g.slider_length / 2 - r), 0.0) if g.slider_shape == "rounded" else x
+    return r - np.sqrt(np.maximum(r * r - d * d, 0.0))
+
+
+def shape_problem(shape: str, length: float, height: float, edge_radius: float,
+                  cylinder_radius: float) -> str:
+    """Why a slider shape does not fit its block (lengths in m), or '' if it does."""
+    if shape not in SHAPES:
+        return f"geometry.slider_shape = {shape!r}; expected one of {SHAPES}"
+    half = length / 2
+    if shape == "rounded" and not edge_radius <= half:
+        return (f"geometry.edge_radius = {edge_radius} m exceeds half the slider length "
+                f"geometry.slider_length/2 = {half} m")
+    if shape == "cylinder" and not cylinder_radius > half:
+        return (f"geometry.cylinder_radius = {cylinder_radius} m must exceed half the slider length "
+                f"geometry.slider_length/2 = {half} m (the block is a cut of the cylinder)")
+    sag = {"flat": 0.0, "rounded": edge_radius,  # the rise of the bottom at the ends
+           "cylinder": cylinder_radius - math.sqrt(max(cylinder_radius ** 2 - half ** 2, 0.0))}[shape]
+    if not sag <= height / 2:
+        return (f"geometry.slider_shape = {shape!r}: the shape rises {sag:.6g} m at the slider's "
+                f"ends, more than half geometry.slider_height = {height} m (the mapped elements "
+                "there would lose more than half their height)")
+    return ""
+
+
+def hertz_half_width(load: float, radius: float, effective_modulus: float) -> float:
+    """Hertz line-contact half-width b = sqrt(4 P' R / (pi E*)) (m) for a load P' (N/m), radius
+    R (m) and effective modulus E* (Pa) (DESIGN.md section 6)."""
+    return math.sqrt(4.0 * load * radius / (math.pi * effective_modulus))
+
+
+def expected_half_width(g: SceneGeometry, load: float | None, effective_modulus: float) -> float:
+    """Expected contact half-width (m) the mesh is graded to: Hertz b for the cylinder (at the
+    load P', N/m, which force control gives), the flat half-width for a punch (for a rounded
+    punch whose edges meet, Hertz b of the edge radius)."""
+    if g.slider_shape == "cylinder" or (g.slider_shape == "rounded"
+                                       and g.edge_radius >= g.slider_length / 2):
+        if load is None:
+            raise ValueError(f"geometry.slider_shape = {g.slider_shape!r} with "
+                             "mesh.elements_per_half_width > 0 needs the normal force to find the "
+                             "Hertz half-width: set loading.normal.control = \"force\", or set "
+                             "mesh.elements_per_half_width = 0 and mesh.contact_spacing")
+        radius = g.cylinder_radius if g.slider_shape == "cylinder" else g.edge_radius
+        return hertz_half_width(load, radius, effective_modulus)
+    return g.slider_length / 2 - (g.edge_radius if g.slider_shape == "rounded" else 0.0)
 
 
 def graded(length: float, first: float, ratio: float) -> np.ndarray:
@@ -88,9 +191,27 @@ def union(*arrays: np.ndarray) -> np.ndarray:
     return pts[keep]
 
 
+def contact_zone(g: SceneGeometry) -> float:
+    """Half-width (m) of the slider's uniformly fine zone."""
+    half = g.slider_length / 2
+    return half if g.zone_half_width <= 0 else min(half, g.zone_half_width)
+
+
+def zoned_lines(half: float, zone: float, spacing: float, ratio: float) -> np.ndarray:
+    """Breakpoints over [-half, half] (m): uniform at ``spacing`` over |x| <= zone, graded
+    outwards by ``ratio`` beyond."""
+    parts = [uniform(-zone, zone, spacing)]
+    if half > zone:
+        outer = zone + graded(half - zone, spacing, ratio)
+        parts += [outer, -outer]
+    return union(*parts)
+
+
 def slider_lines(g: SceneGeometry) -> tuple[np.ndarray, np.ndarray]:
-    """Level-0 grid lines (x, y) of the slider in its own frame."""
-    x = uniform(-g.slider_length / 2, g.slider_length / 2, g.contact_spacing)
+    """Level-0 grid lines (x, y) of the slider in its own frame (before the shape mapping)."""
+    half, zone = g.slider_length / 2, contact_zone(g)
+    x = (uniform(-half, half, g.contact_spacing) if zone >= half
+         else zoned_lines(half, zone, g.contact_spacing, g.grading))
     y = graded(g.slider_height, g.surface_height, g.grading)
     return x, y
 
@@ -98,11 +219,8 @@ def slider_lines(g: SceneGeometry) -> tuple[np.ndarray, np.ndarray]:
 def base_lines(g: SceneGeometry) -> tuple[np.ndarray, np.ndarray]:
     """Level-0 grid lines (x, y) of the base: fine over the swept zone, graded outside."""
     half = g.base_length / 2
-    swept = min(half, g.slider_length / 2 + g.stroke_amplitude)
-    x_parts = [uniform(-swept, swept, g.contact_spacing)]
-    if half > swept:
-        outer = swept + graded(half - swept, g.contact_spacing, g.grading)
-        x_parts += [outer, -outer]
+    swept = min(half, contact_zone(g) + g.stroke_amplitude)
+    x_parts = [zoned_lines(half, swept, g.contact_spacing, g.grading)]
     if g.glass is None:
         depths = graded(g.base_height, g.surface_height, g.grading)
     else:
@@ -129,6 +247,11 @@ def build_meshes(g: SceneGeometry, level: int):
         "left": lambda x: np.abs(x[0] + g.slider_length / 2) < tol,
         "right": lambda x: np.abs(x[0] - g.slider_length / 2) < tol,
     })
+    if g.slider_shape != "flat":  # map each column onto [s(x), H_s]: the bottom is the shape
+        p = slider.p.copy()
+        s = slider_profile(g, p[0])
+        p[1] = s + p[1] * (g.slider_height - s) / g.slider_height
+        slider = dataclasses.replace(slider, doflocs=p)
     xb, yb = (refine(a, level) for a in base_lines(g))
     base = MeshQuad1.init_tensor(xb, yb).with_boundaries({
         "contact": lambda x: np.abs(x[1]) < tol,
@@ -141,3 +264,38 @@ def build_meshes(g: SceneGeometry, level: int):
         in_glass = lambda x: (x[0] > x0) & (x[0] < x1) & (x[1] > -depth)  # noqa: E731
         base = base.with_subdomains({"glass": in_glass, "substrate": lambda x: ~in_glass(x)})
     return slider, base
+
+
+def geometry_from_scenario(get, effective_modulus: float, load: float | None) -> SceneGeometry:
+    """The :class:`SceneGeometry` of a scenario (``get``: dotted key -> SI value), its mesh
+    sized from the expected contact half-width where ``mesh.elements_per_half_width > 0``.
+    effective_modulus: E* of the pair (Pa); load: the largest normal force (N/m), None under
+    displacement control."""
+    shape = get("geometry.slider_shape")
+    g = SceneGeometry(
+        slider_length=get("geometry.slider_length"), slider_height=get("geometry.slider_height"),
+        base_length=get("geometry.base_length"), base_height=get("geometry.base_height"),
+        glass=(get("geometry.glass_x0"), get("geometry.glass_x1"), get("geometry.glass_depth"))
+        if get("physics.glass") else None,
+        stroke_amplitude=0.0 if get("loading.motion") == "continuous" else get("loading.amplitude"),
+        contact_spacing=get("mesh.contact_spacing"), surface_height=get("mesh.surface_height"),
+        grading=get("mesh.grading"), slider_shape=shape, edge_radius=get("geometry.edge_radius"),
+        cylinder_radius=get("geometry.cylinder_radius"), zone_half_width=get("mesh.zone_half_width"))
+    n = get("mesh.elements_per_half_width")
+    if n > 0:
+        spacing = expected_half_width(g, load, effective_modulus) / n
+        g = dataclasses.replace(g, contact_spacing=spacing,
+                                surface_height=min(g.surface_height, spacing))
+    if g.zone_half_width == 0 and shape == "cylinder" and load is not None:
+        b = hertz_half_width(load, g.cylinder_radius, effective_modulus)
+        g = dataclasses.replace(g, zone_half_width=ZONE_HERTZ_FACTOR * b)
+    return g
+
+
+def shape_checks(v: dict) -> list[str]:
+    """Relations between the shape keys of a scenario (``v``: dotted key -> value), as messages
+    naming the keys and values (empty if all hold)."""
+    problem = shape_problem(v["geometry.slider_shape"], v["geometry.slider_length"],
+                            v["geometry.slider_height"], v["geometry.edge_radius"],
+                            v["geometry.cylinder_radius"])
+    return [problem] if problem else []

@@ -155,6 +155,13 @@ def volume_gradient(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
     return g
 
 
+def signed_volumes(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Signed volume (m^3) of every element: the integral of det J (exact by 2x2x2 Gauss for the
+    trilinear map); its sign is the element's orientation (flipped where it is inverted)."""
+    X = points[:, cells]
+    return sum(np.linalg.det(np.einsum("iae,aj->eij", X, dN)) for _, dN in _REF)
+
+
 def volumes(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
     """Volume (m^3) of every element."""
     vol = np.zeros(cells.shape[1])

@@ -29,10 +29,11 @@ from . import partition as partition_laws
 from .contract import ComponentError, NativeComponent
 from .fe import boundary_weights, contact_nodes, element_materials
 from .interface import InterfaceMap
+from .kinematics import Kinematics, load_function
 from .materials import Material
 from .registry import register
 from .roles import BuildContext, TwoBodies, check_mesh_motion
-from .structural import (Kinematics, contact_geometry, contact_state, friction_direction,
+from .structural import (contact_geometry, contact_state, friction_direction,
                          structural_arguments, structural_ports)
 from .structural import check_options as check_structural_options
 from .thermal import check_options as check_thermal_options
@@ -456,23 +457,26 @@ class WinklerStructural(TwoBodies, NativeComponent):
 
     @classmethod
     def from_scenario(cls, ctx: BuildContext) -> "WinklerStructural":
+        if ctx.scenario.get("friction.model") != "stribeck":
+            raise ValueError("friction.model = \"coulomb\" needs the tangential compliance of the "
+                             "bodies, which a Winkler foundation does not have: use "
+                             "components.structural = \"fe\"")
         return cls(**structural_arguments(ctx))
 
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None,
                  kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
                  penalty_factor: float = 50.0, v_reg: float = 1e-4,
-                 crown_radius: float | None = None, normal_load: float | None = None,
+                 crown_radius: float | None = None, normal_load=None,
                  thermal_strain: bool = True, T0: float = 293.15,
                  thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
                  name: str = "structural"):
         check_structural_options(penalty_factor, v_reg, crown_radius)
-        if normal_load is not None and not normal_load >= 0:
-            raise ValueError(f"normal_load = {normal_load} N/m must be >= 0")
         self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
         self.friction = dict(friction or {})
         friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
-        self.normal_load, self.thermal_strain, self.T0 = normal_load, thermal_strain, float(T0)
+        self.normal_load = load_function(normal_load)  # None, or N/m as a function of t
+        self.thermal_strain, self.T0 = thermal_strain, float(T0)
         self.slider = WinklerBody(slider_mesh, [slider_material] * slider_mesh.t.shape[1],
                                   thermal_strain)
         base_mats = element_materials(base_mesh, base_regions or {}, base_material)
@@ -540,17 +544,18 @@ class WinklerStructural(TwoBodies, NativeComponent):
         c = self.slider.node_compliance + c_b + 1.0 / self.penalty
         g0 = self.rigid_gap(X)
         w = self.slider.weights
-        Y = k.Y(t) if self.normal_load is None else self._offset_for_load(g0, w / c)
+        Y = k.Y(t) if self.normal_load is None else self._offset_for_load(g0, w / c,
+                                                                           self.normal_load(t))
         p = np.maximum(-(g0 + Y), 0.0) / c
         gap = g0 + Y + (self.slider.node_compliance + c_b) * p
         mu = float(friction_laws.stribeck(abs(V), **self.friction))
         sign = friction_direction(V, self.v_reg)
         return contact_state(t, k, Y, p, gap, mu, sign, w, m, self.base.weights)
 
-    def _offset_for_load(self, g0: np.ndarray, s: np.ndarray) -> float:
-        """Y (m) with ``sum(s <-(g0 + Y)>) = normal_load``: exact, since the force is piecewise
+    @staticmethod
+    def _offset_for_load(g0: np.ndarray, s: np.ndarray, load: float) -> float:
+        """Y (m) with ``sum(s <-(g0 + Y)>) = load`` (N/m): exact, since the force is piecewise
         linear and decreasing in Y (s = w/c, N/m per m)."""
-        load = float(self.normal_load)
         order = np.argsort(g0, kind="stable")
         r, sk = g0[order], s[order]
         S, R = np.cumsum(sk), np.cumsum(sk * r)

@@ -39,9 +39,13 @@ class Factorization(Protocol):
 
 
 class SuperLUFactorization:
-    """SuperLU with the symmetric MMD ordering (DESIGN.md section 9)."""
+    """SuperLU with the symmetric MMD ordering (DESIGN.md section 9). Many right-hand sides are
+    solved in blocks of ``block`` columns: scipy's SuperLU solve is several times slower per
+    column on wide blocks (200 columns at 21k DOF: 6.5 s at once, 2.6 s by 8), and each column's
+    result is the same bit for bit."""
 
     method = "superlu"
+    block = 8
 
     def __init__(self, A: sp.spmatrix):
         A = sp.csc_matrix(A)
@@ -50,7 +54,13 @@ class SuperLUFactorization:
                             options={"SymmetricMode": True})
 
     def solve(self, b: np.ndarray) -> np.ndarray:
-        return self._factor.solve(np.asarray(b, dtype=float))
+        b = np.asarray(b, dtype=float)
+        if b.ndim == 1 or b.shape[1] <= self.block:
+            return self._factor.solve(b)
+        out = np.empty_like(b)
+        for j in range(0, b.shape[1], self.block):
+            out[:, j:j + self.block] = self._factor.solve(np.asfortranarray(b[:, j:j + self.block]))
+        return out
 
 
 class SolverUnavailable(RuntimeError):

@@ -31,65 +31,23 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
 
 from . import friction as friction_laws
 from .contract import ComponentError, NativeComponent, Port
+from .coulomb import InterfaceOperator, StickSlip, StickSlipError, plastic_slip, solve_stick_slip
 from .fe import Factorization, boundary_weights, contact_nodes, element_field, element_materials
 from .interface import InterfaceMap
-from .keys import POSITIVE, Key
+from .kinematics import Kinematics, kinematics_from_scenario, load_function, normal_load_from_scenario
+from .keys import NONNEG, POSITIVE, Key
 from .materials import Material, effective_modulus
 from .registry import register
 from .roles import BuildContext, TwoBodies, check_mesh_motion
 
 
-@dataclass(frozen=True)
-class Kinematics:
-    """Prescribed rigid motion of the slider frame (DESIGN.md section 3), SI units.
-
-    ``Y(t)``: height of the slider's undeformed contact surface above the base's;
-    it falls smoothly (cubic smoothstep) from ``gap0`` to ``-press_depth`` over
-    ``[0, t_press]``. ``X(t) = amplitude sin(2 pi frequency (t - t_slide))`` for
-    ``t > t_slide``, 0 before. The speed jumps at ``t_slide``; ``V(t_slide)`` is its left
-    limit 0, so a window that ends at ``t_slide`` does not slide.
-    """
-
-    gap0: float = 1e-3
-    press_depth: float = 5e-6
-    t_press: float = 0.5
-    t_slide: float = 1.5
-    amplitude: float = 5e-3
-    frequency: float = 0.5
-
-    def __post_init__(self):
-        for key in ("gap0", "t_press", "frequency"):
-            if not getattr(self, key) > 0:
-                raise ValueError(f"loading.{key} = {getattr(self, key)} must be > 0")
-        if not self.t_slide >= self.t_press:
-            raise ValueError(f"loading.t_slide = {self.t_slide} s must be >= t_press = {self.t_press} s")
-        if self.amplitude < 0 or self.press_depth < 0:
-            raise ValueError("loading.amplitude and loading.press_depth must be >= 0")
-
-    def Y(self, t: float) -> float:
-        """Vertical offset (m) of the slider frame."""
-        tau = min(max(t / self.t_press, 0.0), 1.0)
-        return (self.gap0 + self.press_depth) * (1.0 - tau * tau * (3.0 - 2.0 * tau)) - self.press_depth
-
-    def X(self, t: float) -> float:
-        """Sliding offset (m) of the slider frame along the base."""
-        if t < self.t_slide:
-            return 0.0
-        return self.amplitude * math.sin(2.0 * math.pi * self.frequency * (t - self.t_slide))
-
-    def V(self, t: float) -> float:
-        """Sliding speed dX/dt (m/s)."""
-        if t <= self.t_slide:
-            return 0.0
-        w = 2.0 * math.pi * self.frequency
-        return self.amplitude * w * math.cos(w * (t - self.t_slide))
+FRICTION_MODELS = ("stribeck", "coulomb")
 
 
 def friction_direction(V: float, v_reg: float) -> float:
@@ -147,14 +105,14 @@ def structural_ports(ns: int, nb: int, n_slider: int, n_base: int, thermal_strai
 
 def structural_arguments(ctx: BuildContext) -> dict:
     """Constructor arguments every structural kind takes from the scenario (``from_scenario``):
-    meshes, materials, the prescribed kinematics (``loading.*``), friction (``friction.*``),
+    meshes, materials, the prescribed kinematics and the normal load under force control
+    (``loading.*``, :mod:`components.kinematics`), friction (``friction.*``),
     ``contact.penalty_factor``, T0 and whether the thermal strain is on."""
     g = ctx.scenario.get
-    kinematics = Kinematics(**{k: g(f"loading.{k}") for k in (
-        "gap0", "press_depth", "t_press", "t_slide", "amplitude", "frequency")})
     return dict(slider_mesh=ctx.meshes["slider"], base_mesh=ctx.meshes["base"],
                 slider_material=ctx.materials["slider"], base_material=ctx.materials["base"],
-                base_regions=dict(ctx.base_regions), kinematics=kinematics,
+                base_regions=dict(ctx.base_regions), kinematics=kinematics_from_scenario(g),
+                normal_load=normal_load_from_scenario(g),
                 friction={k: g(f"friction.{k}") for k in ("mu_stat", "mu_dyn", "alpha_f", "a_s",
                                                           "form")},
                 penalty_factor=g("contact.penalty_factor"), v_reg=g("friction.v_reg"),
@@ -178,6 +136,25 @@ def contact_state(t: float, kinematics: "Kinematics", Y: float, p: np.ndarray, g
             "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()])}
 
 
+def coulomb_state(t: float, X: float, Y: float, p: np.ndarray, tau: np.ndarray, v: np.ndarray,
+                  gap: np.ndarray, mu: float, w: np.ndarray, m: InterfaceMap,
+                  wb: np.ndarray) -> dict[str, np.ndarray]:
+    """The structural outputs at time t (s) under Coulomb stick-slip: the slider's pressure p and
+    shear tau (Pa), local slip speed v (m/s) and gap (m); the base's tractions from the forces
+    mapped conservatively, and its slip speed such that ``p_base v_base`` carries the slider's
+    ``p v`` conservatively too (both bodies see the same frictional slip: ``∫ p v`` is equal)."""
+    Fx, Fy = w * tau, w * p
+    base_Fx, base_Fy = -m.to_base(Fx), -m.to_base(Fy)
+    power = m.to_base(w * p * v)  # N/m x m/s per base node
+    loaded = base_Fy < 0
+    v_base = np.zeros(wb.size)
+    v_base[loaded] = power[loaded] / -base_Fy[loaded]
+    return {"t": np.array([t]), "p": p, "tau": tau, "mu": np.full(p.size, mu), "v": v,
+            "gap": gap, "p_base": -base_Fy / wb, "tau_base": base_Fx / wb, "v_base": v_base,
+            "mu_base": np.full(wb.size, mu), "X": np.array([X]), "Y": np.array([Y]),
+            "normal_force": np.array([Fy.sum()]), "tangential_force": np.array([Fx.sum()])}
+
+
 class ElasticBody:
     """Linear thermoelasticity of one body, condensed onto its contact nodes.
 
@@ -188,14 +165,19 @@ class ElasticBody:
     contact nodes' normal displacement; within it, the thermal strain costs a dense product per
     step instead of a back-solve (0 disables it).
     solver: ``A -> factorisation`` of the stiffness on the free DOFs (:mod:`components.solvers`).
+    weights: lumped contact weights (m) to use instead of those of ``mesh`` (a body re-assembled
+    on its worn mesh keeps the reference ones, see :meth:`StructuralComponent.move_mesh`).
+    tangential: condense the tangential (x) columns too (Coulomb stick-slip needs the whole
+    compliance and the tangential thermal displacement).
     """
 
     def __init__(self, mesh, materials: list[Material], constraints: Mapping[str, tuple[int, ...]],
                  T0: float, boundary: str = "contact", thermal_operator_bytes: float = 256e6,
-                 solver=Factorization):
+                 solver=Factorization, weights: np.ndarray | None = None,
+                 tangential: bool = False):
         self.mesh, self.materials, self.T0 = mesh, materials, float(T0)
         self.constraints, self.thermal_operator_bytes = dict(constraints), thermal_operator_bytes
-        self.solver = solver
+        self.solver, self.tangential = solver, bool(tangential)
         self.nodal_dofs, self.K, self.B = self.assemble()
         fixed_dofs = []
         for boundary_name, comps in constraints.items():
@@ -208,14 +190,19 @@ class ElasticBody:
         self.free = np.setdiff1d(np.arange(self.K.shape[0]), self.fixed)
         self.factor = solver(self.K[self.free][:, self.free].tocsc())
         self.nodes = contact_nodes(mesh, boundary)
-        self.weights = boundary_weights(mesh, self.nodes, boundary)
+        self.weights = (boundary_weights(mesh, self.nodes, boundary) if weights is None
+                        else np.asarray(weights, dtype=float))
         self.dofs = self.nodal_dofs[:2, self.nodes].ravel()  # x-DOFs then y-DOFs
         pos = np.full(self.K.shape[0], -1)
         pos[self.free] = np.arange(self.free.size)
         self._free_pos = pos[self.dofs]  # -1 where a contact DOF is also constrained
         self._normal_free = self._free_pos[self.nodes.size:] >= 0
+        self._tangential_free = self._free_pos[:self.nodes.size] >= 0
         self._B_free = self.B[self.free]
+        self.thermal_tangential_operator = None
         self.compliance = self._condense()
+        if self.tangential:
+            self._condense_tangential()
 
     def assemble(self):
         """(nodal DOFs (dim, nodes), stiffness K (N/m per m), thermal load per kelvin B) with
@@ -244,11 +231,53 @@ class ElasticBody:
             self.sbasis, self.vbasis, beta=beta).tocsr()
         return self.vbasis.nodal_dofs, K, B
 
+    def _condense_tangential(self) -> None:
+        """Fill the tangential-tangential block of the compliance (back-solves for the x unit
+        loads) and keep the operator from nodal temperatures to the contact's x displacement."""
+        nc, pos = self.nodes.size, self._free_pos
+        tangent = np.arange(nc)
+        loaded = tangent[pos[tangent] >= 0]
+        rhs = np.zeros((self.free.size, loaded.size))
+        rhs[pos[loaded], np.arange(loaded.size)] = 1.0
+        solved = self.factor.solve(rhs)
+        size = 8.0 * loaded.size * self.mesh.p.shape[1]
+        self.thermal_tangential_operator = ((self._B_free.T @ solved).T.copy()
+                                            if size <= self.thermal_operator_bytes else None)
+        C = self.compliance
+        block = np.zeros((nc, nc))  # C[x, x]; constrained DOFs do not move
+        rows = pos[:nc] >= 0
+        block[np.ix_(rows, loaded)] = solved[pos[:nc][rows]]
+        C[:nc, :nc] = 0.5 * (block + block.T)  # symmetric up to round-off
+
+    def thermal_tangential_displacement(self, T: np.ndarray | None) -> np.ndarray:
+        """Tangential (x) displacement (m) of the contact nodes from the thermal strain alone
+        (bodies condensed with ``tangential``): a dense product or one back-solve."""
+        nc = self.nodes.size
+        return self._thermal_displacement(T, self.thermal_tangential_operator, slice(0, nc),
+                                          self._tangential_free)
+
+    def _thermal_displacement(self, T: np.ndarray | None, operator: np.ndarray | None,
+                              part: slice, free: np.ndarray) -> np.ndarray:
+        """Displacement (m) of the contact nodes along one direction (``part``: its block of the
+        interface ordering; ``free``: which of its DOFs are free) from the thermal strain alone,
+        for nodal temperatures T (K): a dense product with the condensed operator, or one
+        back-solve where that operator is over its memory budget."""
+        u = np.zeros(self.nodes.size)
+        if T is None:
+            return u
+        dT = np.asarray(T, dtype=float) - self.T0
+        if operator is not None:
+            u[free] = operator @ dT
+        else:
+            x = self.factor.solve(self._B_free @ dT)
+            u[free] = x[self._free_pos[part][free]]
+        return u
+
     def _condense(self) -> np.ndarray:
         """Dense compliance (m/(N/m)) of the contact DOFs: u_c = C f_c.
 
         Loads only the normal (y) DOFs; by symmetry ``C[y, :] = C[:, y]^T``. The blocks between
-        tangential DOFs are not needed for the gap and are left NaN.
+        tangential DOFs are not needed for the gap and are left NaN (``tangential`` fills them).
         """
         nc, dim = self.nodes.size, self.mesh.p.shape[0]
         pos = self._free_pos
@@ -279,16 +308,9 @@ class ElasticBody:
         """Normal (y) displacement (m) of the contact nodes from the thermal strain alone, for
         nodal temperatures T (K): a dense product with the condensed thermal operator, or one
         back-solve where that operator is over its memory budget."""
-        un = np.zeros(self.nodes.size)
-        if T is None:
-            return un
-        dT = np.asarray(T, dtype=float) - self.T0
-        if self.thermal_operator is not None:
-            un[self._normal_free] = self.thermal_operator @ dT
-        else:
-            x = self.factor.solve(self._B_free @ dT)
-            un[self._normal_free] = x[self._free_pos[self.nodes.size:][self._normal_free]]
-        return un
+        nc = self.nodes.size
+        return self._thermal_displacement(T, self.thermal_operator, slice(nc, None),
+                                          self._normal_free)
 
     def displacement(self, f: np.ndarray) -> np.ndarray:
         """Full displacement (m) under the nodal force vector f (clamped DOFs zero): one back-solve."""
@@ -351,11 +373,17 @@ class StructuralComponent(TwoBodies, NativeComponent):
     ``alpha_f``, ``a_s``, ``form``). penalty_factor: ``eps_N = penalty_factor E* / l_e``.
     v_reg: regularisation speed (m/s) of the friction direction at V = 0.
     crown_radius: radius (m) of a cylindrical slider surface (initial gap ``x^2/(2R)``), None = flat.
-    normal_load: if given (N/m), the vertical offset Y is solved for so that the contact force is
-    this load (load control) instead of following ``kinematics.Y``.
+    normal_load: if given (a constant in N/m, or a callable of t such as
+    :class:`components.kinematics.NormalLoad`), the vertical offset Y is solved for so that the
+    contact force is this load at every step (force control) instead of following ``kinematics.Y``.
     thermal_strain: declare the inputs ``T_slider_field``/``T_base_field`` (nodal, K).
     thermal_operator_bytes: memory budget per body of the condensed thermal-strain operator
     (see :class:`ElasticBody`); 0 makes every step back-solve the thermal load instead.
+    coulomb: if given, the Coulomb friction coefficient: stick and slip by a tangential penalty
+    ``eps_T = tangential_penalty_factor E*/l_e`` with return mapping
+    (:mod:`components.coulomb`) instead of the Stribeck law; the slip speed ``v`` is then the
+    local slip of each node over the step (rigid stroke plus elastic deformation), zero where
+    it sticks.
     """
 
     role, kind = "structural", "fe"
@@ -366,35 +394,58 @@ class StructuralComponent(TwoBodies, NativeComponent):
             "fe: memory budget per body of the dense operator from nodal temperatures to the "
             "contact displacement; above it, one back-solve per body and iteration instead",
             **POSITIVE),
+        Key("friction.model", str, FRICTION_MODELS[0], "",
+            "fe: 'stribeck' (regularised Eq. 18, sliding at the rigid speed) or 'coulomb' (stick "
+            "and slip, tangential penalty with return mapping; the wear laws get the local slip)",
+            choices=FRICTION_MODELS),
+        Key("friction.mu", float, 0.3, "1", "fe, coulomb: the Coulomb friction coefficient",
+            **NONNEG),
+        Key("friction.tangential_penalty_factor", float, 50.0, "1",
+            "fe, coulomb: tangential penalty eps_T = factor E*/l_e (the stick stiffness)",
+            **POSITIVE),
     )
 
     @classmethod
     def from_scenario(cls, ctx: BuildContext) -> "StructuralComponent":
-        return cls(**structural_arguments(ctx), thermal_operator_bytes=1e6 * ctx.scenario.get(
-            "structural.thermal_operator_mb"))
+        g = ctx.scenario.get
+        return cls(**structural_arguments(ctx), thermal_operator_bytes=1e6 * g(
+            "structural.thermal_operator_mb"),
+            coulomb=g("friction.mu") if g("friction.model") == "coulomb" else None,
+            tangential_penalty_factor=g("friction.tangential_penalty_factor"))
 
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None,
                  kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
                  penalty_factor: float = 50.0, v_reg: float = 1e-4,
-                 crown_radius: float | None = None, normal_load: float | None = None,
+                 crown_radius: float | None = None, normal_load=None,
                  thermal_strain: bool = True, T0: float = 293.15,
                  thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
+                 coulomb: float | None = None, tangential_penalty_factor: float = 50.0,
                  name: str = "structural"):
         check_options(penalty_factor, v_reg, crown_radius)
+        if coulomb is not None and not (coulomb >= 0 and tangential_penalty_factor > 0):
+            raise ValueError(f"friction.mu = {coulomb} must be >= 0 and "
+                             f"friction.tangential_penalty_factor = {tangential_penalty_factor} > 0")
+        self.coulomb = None if coulomb is None else float(coulomb)
         self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
         self.friction = dict(friction or {})
         friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
-        self.normal_load, self.newton_tol, self.thermal_strain = normal_load, newton_tol, thermal_strain
+        self.normal_load = load_function(normal_load)
+        self.newton_tol, self.thermal_strain = newton_tol, thermal_strain
+        tangential = self.coulomb is not None
+        if not thermal_strain:  # no temperature field comes in: no thermal operator to keep
+            thermal_operator_bytes = 0
         self.slider = self.make_body(slider_mesh, [slider_material] * slider_mesh.t.shape[1],
-                                     self.slider_constraints, T0, thermal_operator_bytes)
+                                     self.slider_constraints, T0, thermal_operator_bytes,
+                                     tangential=tangential)
         base_mats = element_materials(base_mesh, base_regions or {}, base_material)
         self.base = self.make_body(base_mesh, base_mats, self.base_constraints, T0,
-                                   thermal_operator_bytes)
+                                   thermal_operator_bytes, tangential=tangential)
         self.slider_x = slider_mesh.p[0, self.slider.nodes]
         self.base_x = base_mesh.p[0, self.base.nodes]
         self.profile, self.element_length, self.penalty = contact_geometry(
             self.slider_x, crown_radius, penalty_factor, slider_material, base_material)
+        self.tangential_penalty = self.penalty * tangential_penalty_factor / penalty_factor
         ns, nb = self.slider_x.size, self.base_x.size
         self.inputs, self.outputs = structural_ports(ns, nb, slider_mesh.p.shape[1],
                                                      base_mesh.p.shape[1], thermal_strain)
@@ -406,7 +457,8 @@ class StructuralComponent(TwoBodies, NativeComponent):
     # -- contract -------------------------------------------------------------------------
     def initialize(self, t0: float) -> None:
         self.t = float(t0)
-        self._state = self._zero_state(self.t, newton_iterations=np.zeros(1))
+        self._state = self._zero_state(self.t, newton_iterations=np.zeros(1),
+                                       g_pl=np.zeros(self.slider_x.size))
 
     def do_step(self, t: float, dt: float) -> None:
         self._check_step(dt)
@@ -419,10 +471,12 @@ class StructuralComponent(TwoBodies, NativeComponent):
     def terminate(self) -> None:
         self.slider.factor = self.base.factor = None
 
-    def make_body(self, mesh, materials, constraints, T0, thermal_operator_bytes) -> ElasticBody:
-        """One body's condensed thermoelastic model (the 3D kind builds its own)."""
+    def make_body(self, mesh, materials, constraints, T0, thermal_operator_bytes,
+                  **options) -> ElasticBody:
+        """One body's condensed thermoelastic model (the 3D kind builds its own); ``options``:
+        ElasticBody's ``weights`` and ``tangential``."""
         return ElasticBody(mesh, materials, constraints, T0,
-                           thermal_operator_bytes=thermal_operator_bytes)
+                           thermal_operator_bytes=thermal_operator_bytes, **options)
 
     def interface_map(self, X: float) -> InterfaceMap:
         """Map between the slider's and the base's contact nodes at offset X (m)."""
@@ -434,23 +488,79 @@ class StructuralComponent(TwoBodies, NativeComponent):
             return None, None
         return self._in["T_slider_field"], self._in["T_base_field"]
 
+    def _rigid_gap(self, m: InterfaceMap, Ts, Tb) -> np.ndarray:
+        """Normal gap (m) at the slider's contact nodes before Y and the contact tractions:
+        profile, node heights (the recession already moved into the meshes by ALE), the rest of
+        both recessions, and the thermal displacements."""
+        us_th = self.slider.thermal_normal_displacement(Ts)
+        ub_th = self.base.thermal_normal_displacement(Tb)
+        y_s, y_b = self.slider.mesh.p[1, self.slider.nodes], self.base.mesh.p[1, self.base.nodes]
+        return (self.profile + y_s - m.to_slider(y_b) + self._in["h_slider"]
+                + m.to_slider(self._in["h_base"]) + us_th - m.to_slider(ub_th))
+
     def solve(self, t: float) -> dict[str, np.ndarray]:
-        """Contact state at time t (s) for the current inputs."""
+        """Contact state at time t (s) for the current inputs (the step from ``self.t``)."""
+        if self.coulomb is not None:
+            return self._solve_coulomb(t)
         k = self.kinematics
         m, A, mu, sign = self._contact_operator(k.X(t), k.V(t))
         Ts, Tb = self._temperatures()
-        us_th = self.slider.thermal_normal_displacement(Ts)
-        ub_th = self.base.thermal_normal_displacement(Tb)
         w = self.slider.weights
-        # node heights carry the recession already moved into the meshes (ALE); h is the rest
-        y_s, y_b = self.slider.mesh.p[1, self.slider.nodes], self.base.mesh.p[1, self.base.nodes]
-        g_rigid = (self.profile + y_s - m.to_slider(y_b) + self._in["h_slider"]
-                   + m.to_slider(self._in["h_base"]) + us_th - m.to_slider(ub_th))
+        g_rigid = self._rigid_gap(m, Ts, Tb)
         Y = k.Y(t)
-        p, Y, its = self._newton(A, g_rigid, Y, self._state["p"])
+        load = None if self.normal_load is None else self.normal_load(t)
+        p, Y, its = self._newton(A, g_rigid, Y, self._state["p"], load)
         gap = g_rigid + Y + A @ p
         return {**contact_state(t, self.kinematics, Y, p, gap, mu, sign, w, m, self.base.weights),
                 "newton_iterations": np.array([its])}
+
+    def _solve_coulomb(self, t: float) -> dict[str, np.ndarray]:
+        """Contact state at time t (s) with Coulomb stick-slip (:mod:`components.coulomb`)."""
+        k, state = self.kinematics, self._state
+        X = k.X(t)
+        m, op = self._coulomb_operator(X)
+        Ts, Tb = self._temperatures()
+        w = self.slider.weights
+        gn0 = self._rigid_gap(m, Ts, Tb)
+        gt0 = (k.slip_offset(t) + self.slider.thermal_tangential_displacement(Ts)
+               - m.to_slider(self.base.thermal_tangential_displacement(Tb)))
+        load = None if self.normal_load is None else self.normal_load(t)
+        p0, tau0 = state["p"], state["tau"]
+        if load is None:
+            Y = k.Y(t)
+        else:  # warm start, else the penetration carrying the load rigidly
+            Y = state["Y"][0] if np.any(p0 > 0) else -np.min(gn0) - load / (self.penalty * w.sum())
+        problem = StickSlip(op, gn0, gt0, state["g_pl"], self.coulomb, self.penalty,
+                            self.tangential_penalty, w, load, fresh=p0 <= 0)
+        try:
+            p, tau, Y, its = solve_stick_slip(problem, p0, tau0, Y)
+        except StickSlipError as exc:
+            raise ComponentError(f"{self.name}: Coulomb contact at t = {t:.9g} s: {exc}") from exc
+        g_pl, slip = plastic_slip(problem, p, tau, Y)
+        dt = t - self.t
+        v = np.abs(slip) / dt if dt > 0 else np.zeros_like(p)
+        gap, _ = problem.gaps(p, tau, Y)
+        return {**coulomb_state(t, X, Y, p, tau, v, gap, self.coulomb, w, m, self.base.weights),
+                "newton_iterations": np.array([its]), "g_pl": g_pl}
+
+    def _coulomb_operator(self, X: float):
+        """Interface map and the condensed relative-displacement operators (m/Pa) of both
+        bodies at offset X (m), cached like :meth:`_contact_operator`."""
+        if self._operator_key == ("coulomb", X):
+            return self._operator
+        ns, nb = self.slider_x.size, self.base_x.size
+        m = InterfaceMap(self.base_x, self.slider_x, X)
+        Cs, Cb, P, w = self.slider.compliance, self.base.compliance, m.P, self.slider.weights
+        x_s, y_s, x_b, y_b = slice(0, ns), slice(ns, 2 * ns), slice(0, nb), slice(nb, 2 * nb)
+
+        def block(a_s, b_s, a_b, b_b):  # (C_s[a, b] + P C_b[a, b] P^T) W
+            return (Cs[a_s, b_s] + P @ (P @ Cb[a_b, b_b].T).T) * w
+
+        op = InterfaceOperator(nn=block(y_s, y_s, y_b, y_b), nt=block(y_s, x_s, y_b, x_b),
+                               tn=block(x_s, y_s, x_b, y_b), tt=block(x_s, x_s, x_b, x_b))
+        self._operator_key = ("coulomb", X)
+        self._operator = (m, op)
+        return self._operator
 
     def _contact_operator(self, X: float, V: float):
         """Interface map, gap-per-pressure matrix A (m/Pa), friction coefficient and direction at
@@ -472,14 +582,15 @@ class StructuralComponent(TwoBodies, NativeComponent):
         self._operator = (m, A, mu, sign)
         return self._operator
 
-    def _newton(self, A: np.ndarray, g_rigid: np.ndarray, Y: float, p0: np.ndarray):
+    def _newton(self, A: np.ndarray, g_rigid: np.ndarray, Y: float, p0: np.ndarray,
+                load: float | None):
         """Semi-smooth Newton (primal-dual active set) for ``p = eps <-(g_rigid + Y + A p)>``.
 
         On a fixed active set the problem is linear, so each iteration solves it exactly there;
-        it has converged when the gaps of the result reproduce the active set. Under load control
-        Y is an unknown too, with ``sum(w p) = normal_load``. Returns (p, Y, iterations).
+        it has converged when the gaps of the result reproduce the active set. Under force control
+        Y is an unknown too, with ``sum(w p) = load`` (N/m). Returns (p, Y, iterations).
         """
-        eps, w, load = self.penalty, self.slider.weights, self.normal_load
+        eps, w = self.penalty, self.slider.weights
         if load is not None:  # warm start, else the penetration carrying the load rigidly
             Y = self._state["Y"][0] if np.any(p0 > 0) else -np.min(g_rigid) - load / (eps * w.sum())
         active = (g_rigid + Y + A @ p0) < 0
@@ -506,12 +617,16 @@ class StructuralComponent(TwoBodies, NativeComponent):
     def move_mesh(self, body: str, coords: np.ndarray) -> None:
         """ALE hook: rebuild ``body`` (``slider``/``base``) on node positions ``coords`` (m):
         re-assembly, factorisation and condensation. The inputs ``h_slider``/``h_base`` must then
-        be the recession not yet in the mesh."""
+        be the recession not yet in the mesh. The contact weights stay those of the reference
+        mesh: the ALE moves nodes along y only, the pressure acts along y on the length each node
+        stands for, and so the contact force and the worn area (the ALE audit's ``∫h dA``)
+        integrate with the same weights whatever the wear."""
         check_mesh_motion({"slider": self.slider.mesh, "base": self.base.mesh}, body, coords)
         old = self.body(body)
         mesh = dataclasses.replace(old.mesh, doflocs=np.asarray(coords, dtype=float))
         setattr(self, body, self.make_body(mesh, old.materials, old.constraints, old.T0,
-                                           old.thermal_operator_bytes))
+                                           old.thermal_operator_bytes, weights=old.weights,
+                                           tangential=old.tangential))
         self._operator_key = None
 
     def fields(self) -> dict[str, np.ndarray]:

@@ -139,9 +139,11 @@ class StructuralComponent3D(StructuralComponent):
         super().__init__(*args, **kwargs)
         self.outputs = per_depth_to_total(self.outputs)
 
-    def make_body(self, mesh, materials, constraints, T0, thermal_operator_bytes) -> ElasticBody3D:
+    def make_body(self, mesh, materials, constraints, T0, thermal_operator_bytes,
+                  **options) -> ElasticBody3D:
         return ElasticBody3D(mesh, materials, constraints, T0,
-                             thermal_operator_bytes=thermal_operator_bytes, solver=self.solver)
+                             thermal_operator_bytes=thermal_operator_bytes, solver=self.solver,
+                             **options)
 
     @functools.cached_property
     def face_grid(self) -> FaceGrid:

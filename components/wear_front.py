@@ -4,7 +4,8 @@ A post stage of the master (DESIGN.md section 2, "Wear front (ALE)"): it moves e
 mesh with its recession (:class:`components.ale.AleMesh`) and, when a surface has moved past
 the threshold since the last assembly, re-assembles the thermal and structural operators on the
 moved mesh through their ``move_mesh`` (the thermal one with the displacement of the jump, which
-its next step carries the temperature field along).
+its next step carries the temperature field along); where the mesh quality has fallen below
+``ale.remesh_quality`` the body is re-meshed first.
 Units: m, m^2 (per unit depth in 2D), s.
 """
 
@@ -23,12 +24,14 @@ from .roles import BuildContext
 
 @register
 class WearFront(NativeComponent):
-    """ALE of the worn bodies; outputs per body ``swept_<body>`` and ``worn_<body>`` (m^2) and
-    ``reassemblies`` (count).
+    """ALE of the worn bodies; outputs per body ``swept_<body>`` and ``worn_<body>`` (m^2),
+    ``reassemblies`` and ``remeshes`` (counts) and ``mesh_quality`` (1, the lowest of the worn
+    bodies at their last assembly).
 
     meshes: worn body -> its mesh. structural, thermal: the components whose ``move_mesh`` is
     called on re-assembly (``thermal`` may be None). threshold: fraction of the adjacent element
-    height the surface may move between two assemblies.
+    height the surface may move between two assemblies. remesh_quality: the quality bound of a
+    re-mesh (:class:`components.ale.AleMesh`; 0: never).
     """
 
     role, kind = "wear_front", "ale"
@@ -37,29 +40,38 @@ class WearFront(NativeComponent):
             "ale: re-assemble the operators once a surface has moved this fraction of its "
             "adjacent element height since the last assembly", min=0.0, max=1.0,
             min_exclusive=True),
+        Key("ale.remesh_quality", float, 0.5, "1",
+            "ale: re-mesh a body (each node column mapped onto its worn extent) at a "
+            "re-assembly where the smallest element-corner Jacobian, relative to the original "
+            "mesh's, falls below this; 0: never", min=0.0, max=1.0, max_exclusive=True),
     )
 
     @classmethod
     def from_scenario(cls, ctx: BuildContext, bodies: tuple[str, ...], structural,
                       thermal) -> "WearFront":
         return cls({b: ctx.meshes[b] for b in bodies}, structural, thermal,
-                   threshold=ctx.scenario.get("ale.reassembly_threshold"))
+                   threshold=ctx.scenario.get("ale.reassembly_threshold"),
+                   remesh_quality=ctx.scenario.get("ale.remesh_quality"))
 
-    def __init__(self, meshes: dict[str, Any], structural, thermal, threshold: float = 0.05):
+    def __init__(self, meshes: dict[str, Any], structural, thermal, threshold: float = 0.05,
+                 remesh_quality: float = 0.5):
         self.name = "wear_front"
-        self.ale = {body: self.make_ale(mesh, body, threshold) for body, mesh in meshes.items()}
+        self.ale = {body: self.make_ale(mesh, body, threshold, remesh_quality)
+                    for body, mesh in meshes.items()}
         self.structural, self.thermal = structural, thermal
         self.inputs = tuple(Port(f"h_{b}", f"{b}.contact", a.nodes.shape, "m")
                             for b, a in self.ale.items())
         self.outputs = tuple([Port(f"swept_{b}", b, (1,), "m^2") for b in self.ale]
                              + [Port(f"worn_{b}", b, (1,), "m^2") for b in self.ale]
-                             + [Port("reassemblies", "scene", (1,), "1")])
+                             + [Port("reassemblies", "scene", (1,), "1"),
+                                Port("remeshes", "scene", (1,), "1"),
+                                Port("mesh_quality", "scene", (1,), "1")])
         self._in = {f"h_{b}": np.zeros(a.nodes.size) for b, a in self.ale.items()}
         self.initialize(0.0)
 
-    def make_ale(self, mesh, body: str, threshold: float) -> AleMesh:
+    def make_ale(self, mesh, body: str, threshold: float, remesh_quality: float) -> AleMesh:
         """The mesh motion of one worn body."""
-        return AleMesh(mesh, body, threshold)
+        return AleMesh(mesh, body, threshold, remesh_quality)
 
     def initialize(self, t0: float) -> None:
         self.t = float(t0)
@@ -73,9 +85,10 @@ class WearFront(NativeComponent):
             a.set_inputs({"h": self._in[f"h_{body}"]})
             a.do_step(t, dt)
             if a.needs_reassembly():
+                coords = a.coords  # checked, and re-meshed where its quality had fallen
                 if self.thermal is not None:  # the next step carries T along the jump
-                    self.thermal.move_mesh(body, a.coords, a.coords - before)
-                self.structural.move_mesh(body, a.coords)
+                    self.thermal.move_mesh(body, coords, coords - before)
+                self.structural.move_mesh(body, coords)
                 a.mark_assembled()
                 self._state["reassemblies"] = self._state["reassemblies"] + 1
         self._state["t"] = np.array([t + dt])
@@ -83,9 +96,11 @@ class WearFront(NativeComponent):
 
     def get_outputs(self) -> dict[str, np.ndarray]:
         out = {"reassemblies": self._state["reassemblies"].copy()}
-        for body, a in self.ale.items():
-            o = a.get_outputs()
+        per_body = {body: a.get_outputs() for body, a in self.ale.items()}
+        for body, o in per_body.items():
             out[f"swept_{body}"], out[f"worn_{body}"] = o["swept_area"], o["worn_area"]
+        out["remeshes"] = np.array([sum(o["remeshes"][0] for o in per_body.values())])
+        out["mesh_quality"] = np.array([min(o["quality"][0] for o in per_body.values())])
         return out
 
     def h_assembled(self, body: str) -> np.ndarray | float:
@@ -102,10 +117,18 @@ class WearFront(NativeComponent):
         return token
 
     def restore_state(self, token) -> None:
+        """Restore the ALE states, and put the physics components back on the meshes those were
+        assembled on, should a re-assembly since the token have moved them (a window rejected
+        after its commit began, or a rolled-back cycle jump)."""
         own, ales = token
         super().restore_state(own)
         for b, a in self.ale.items():
             a.restore_state(ales[b])
+            coords = a.assembled_coords
+            if not np.array_equal(self.structural.mesh(b).p, coords):
+                if self.thermal is not None:
+                    self.thermal.move_mesh(b, coords, np.zeros_like(coords))
+                self.structural.move_mesh(b, coords)
 
     def release_state(self, token) -> None:
         own, ales = token

@@ -36,5 +36,7 @@ class WearFront3D(WearFront):
         super().__init__(*args, **kwargs)
         self.outputs = per_depth_to_total(self.outputs)
 
-    def make_ale(self, mesh, body: str, threshold: float) -> AleMesh3D:
-        return AleMesh3D(mesh, body, threshold, solver=self.solver)
+    def make_ale(self, mesh, body: str, threshold: float, remesh_quality: float) -> AleMesh3D:
+        """The hexahedral body's mesh motion; no re-meshing in 3D (``ale.remesh_quality`` is the
+        2D kind's: the base's columns outside the contact footprint end on the held top face)."""
+        return AleMesh3D(mesh, body, threshold, 0.0, solver=self.solver)

@@ -19,7 +19,8 @@ folder escapes ``DIR``, and made unique (``-2``, ``-3``, ...). A sweep that list
 is refused.
 Every scenario is validated before anything runs. A failed run is reported (status
 ``failed`` with its error) and the others complete. The comparison goes to
-``DIR/comparison.csv``, ``DIR/comparison.md`` and the figures of :mod:`cosim.post.compare`.
+``DIR/comparison.csv``, ``DIR/comparison.md`` and the figures of :mod:`cosim.post.compare` and
+:mod:`cosim.post.histories`.
 Runs go through :mod:`cosim.executor`: a local process pool (``workers``), or with ``scheduler``
 (a Dask distributed scheduler address) that cluster.
 """
@@ -227,5 +228,7 @@ def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:
     ok = [row for row in rows if row.get("status") == "ok"]
     if ok:
         from .post.compare import comparison_figures
+        from .post.histories import history_figures
 
         comparison_figures(ok, sweep_keys, out)
+        history_figures(ok, sweep_keys, out)

@@ -43,6 +43,7 @@ def _fmu_demo(args) -> int:
 
 
 def _run(args) -> int:
+    from components.kinematics import end_time
     from cosim.progress import Progress
     from cosim.run import run_scenario
     from cosim.scenario import load_scenario
@@ -52,8 +53,7 @@ def _run(args) -> int:
     scenario = load_scenario(args.scenario, args.set)
     check_wear_fmus(scenario)
     out = Path(args.out)
-    observers = [] if args.quiet else [Progress(scenario.get("loading.t_end"),
-                                                json_lines=args.log_json)]
+    observers = [] if args.quiet else [Progress(end_time(scenario.get), json_lines=args.log_json)]
     summary = run_scenario(scenario, args.out, observers, overwrite=args.overwrite)
     if args.log_json:
         print(json.dumps({"event": "done", "out": str(out), **summary}))

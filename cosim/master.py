@@ -209,53 +209,113 @@ class Master:
     def run(self, t0: float, t_end: float) -> None:
         """Initialize every component at t0 and run the windows up to t_end (s)."""
         try:
-            self._run(t0, t_end)
+            self.start(t0)
+            self.advance(t_end)
+            self.finish()
         finally:
-            self._release_states()
+            self.release_states()
 
-    def _run(self, t0: float, t_end: float) -> None:
-        s = self.settings
-        tick, end = self._ticks(t0), self._ticks(t_end)
+    def start(self, t0: float) -> None:
+        """Initialize every component at t0 (s) and start the observers."""
+        self._tick = self._ticks(t0)
         for st in self.stages + self.post_stages:
             st.component.initialize(t0)
         for obs in self.observers:
             obs.start(self)
-        dt_ticks = self._ticks(s.dt)
+        self._dt_ticks = self._ticks(self.settings.dt)
+        self._rejected_here = 0
+
+    @property
+    def time(self) -> float:
+        """The time (s) the accepted windows have reached."""
+        return self._seconds(self._tick)
+
+    def add_events(self, times: Sequence[float]) -> None:
+        """Further times (s) where a window must end."""
+        self.events = sorted(set(self.events) | {self._ticks(t) for t in times})
+
+    def advance(self, t_stop: float) -> None:
+        """Run windows from the present time to t_stop (s); the last one ends on t_stop."""
+        s = self.settings
+        end = self._ticks(t_stop)
         min_ticks, max_ticks = max(1, self._ticks(s.dt_min)), self._ticks(s.dt_max)
-        rejected_here = 0
-        while tick < end:
+        while self._tick < end:
+            tick, dt_ticks = self._tick, self._dt_ticks
             n = self._plan(tick, dt_ticks, end)
             t, dt = self._seconds(tick), self._seconds(n)
             started = time.perf_counter()
             ok, iterations, residuals, err = self._window(t, dt)
             if not ok:
                 self.rejected += 1
-                rejected_here += 1
-                reset = getattr(self.acceleration, "reset", None)
-                if reset is not None:  # past windows' differences belong to another step size
-                    reset()
+                self._rejected_here += 1
+                self._reset_acceleration()  # past windows' differences: another step size
                 if s.adaptive and math.isfinite(err):
                     new = int(n * min(0.5, max(0.2, 0.9 / math.sqrt(err))))
                 else:
                     new = n // 2
                 if new < min_ticks:
                     raise CouplingError(self._failure(t, dt, residuals, err))
-                dt_ticks = new
+                self._dt_ticks = new
                 continue
-            self.windows.append(Window(t, dt, iterations, residuals, rejected_here, err,
+            self.windows.append(Window(t, dt, iterations, residuals, self._rejected_here, err,
                                        time.perf_counter() - started))
-            rejected_here = 0
-            tick += n
+            self._rejected_here = 0
+            self._tick = tick + n
             with self._timer("observers"):
                 for obs in self.observers:
                     obs.window(self, self.windows[-1])
             if s.adaptive and math.isfinite(err):
                 grow = min(2.0, max(0.2, 0.9 / math.sqrt(max(err, 1e-12))))
-                dt_ticks = min(max_ticks, max(min_ticks, int(n * grow)))
+                self._dt_ticks = min(max_ticks, max(min_ticks, int(n * grow)))
             else:
-                dt_ticks = min(self._ticks(s.dt), 2 * dt_ticks)  # recover after a cut
+                self._dt_ticks = min(self._ticks(s.dt), 2 * dt_ticks)  # recover after a cut
+
+    def finish(self) -> None:
+        """Tell the observers the run has ended."""
         for obs in self.observers:
             obs.finish(self)
+
+    # -- checkpoints across windows (cycle jumps) -------------------------------------------
+    def checkpoint(self) -> dict:
+        """Save everything needed to return to the present time: every component's state, the
+        fields, the clock, the window count and the predictor history. Refused (CouplingError)
+        when a component cannot be rolled back."""
+        fixed = [st.name for st in self.stages + self.post_stages
+                 if not st.component.supports_rollback]
+        if fixed:
+            raise CouplingError(f"{', '.join(fixed)} cannot be rolled back (supports_rollback "
+                                "= False): no checkpoint across windows (cycle jumps) is possible")
+        return {"tokens": [c.save_state() for c in self._saved],
+                "fields": {k: v.copy() for k, v in self.fields.items()}, "tick": self._tick,
+                "dt_ticks": self._dt_ticks, "windows": len(self.windows),
+                "history": list(self._history)}
+
+    def rollback(self, checkpoint: dict) -> None:
+        """Return to a :meth:`checkpoint` (which stays valid); the windows since are dropped."""
+        with self._timer("rollback"):
+            for c, token in zip(self._saved, checkpoint["tokens"]):
+                c.restore_state(token)
+        self.fields = {k: v.copy() for k, v in checkpoint["fields"].items()}
+        self._tick, self._dt_ticks = checkpoint["tick"], checkpoint["dt_ticks"]
+        del self.windows[checkpoint["windows"]:]
+        self._history = list(checkpoint["history"])
+        self._reset_acceleration()
+
+    def fields_changed(self) -> None:
+        """The fields were changed from outside between windows (a cycle jump): the predictor
+        and the acceleration restart from them."""
+        self._history = []
+        self._reset_acceleration()
+
+    def release(self, checkpoint: dict) -> None:
+        """Free a :meth:`checkpoint` that will not be returned to."""
+        for c, token in zip(self._saved, checkpoint["tokens"]):
+            c.release_state(token)
+
+    def _reset_acceleration(self) -> None:
+        reset = getattr(self.acceleration, "reset", None)
+        if reset is not None:  # past windows' differences belong to another state
+            reset()
 
     def _window(self, t: float, dt: float):
         """Iterate one window and commit it if accepted.
@@ -315,7 +375,8 @@ class Master:
                 x = self.acceleration.next(x / scale, H / scale) * scale
         return False, s.max_iterations, err
 
-    def _release_states(self) -> None:
+    def release_states(self) -> None:
+        """Free the state tokens kept across windows (after the last window, or a failure)."""
         for c, tok in zip(self._saved, self._tokens):
             if tok is not None:
                 c.release_state(tok)

@@ -157,6 +157,45 @@ class Recorder:
         self._rows, self._residuals = [], []
         f.flush()
 
+    def rollback(self, windows: int) -> None:
+        """Forget every window after the first ``windows`` (a rejected cycle jump,
+        :mod:`cosim.cycle_jump`): their rows and residuals, and the snapshots taken in them."""
+        import h5py
+
+        self.flush()
+        f = self._h5
+        offsets = f["windows/residual_offsets"]
+        cut = int(offsets[windows])
+        offsets.resize((windows + 1,))
+        for group in ("windows", "interface/slider", "interface/base", "midpoint", "global"):
+            for name, ds in f[group].items():
+                if isinstance(ds, h5py.Dataset) and name != "residual_offsets" and ds.shape:
+                    if ds.maxshape[0] is None and ds.shape[0] > windows:
+                        ds.resize((windows, *ds.shape[1:]))
+        for ds in f["windows/residuals"].values() if "windows/residuals" in f else []:
+            ds.resize((cut,))
+        self._residual_count = cut
+        t_end = float(f["windows/t"][windows - 1]) if windows else 0.0
+        self.flushed_windows, self.flushed_t = windows, t_end
+        for ts in [ts for ts in self.snapshots if ts > t_end]:
+            del self.snapshots[ts]
+            del f[f"snapshots/{ts:.6g}"]
+
+    def append_rows(self, group: str, row: dict) -> None:
+        """Append one row (name -> number or array, SI) to the datasets ``<group>/<name>``,
+        created at the first row; written and flushed at once (a jump is worth keeping)."""
+        f = self._h5
+        self._reserve(sum(np.asarray(v, dtype=float).nbytes for v in row.values()))
+        for name, value in row.items():
+            value = np.asarray(value, dtype=float)
+            path = f"{group}/{name}"
+            if path not in f:
+                self._series(path, value.shape)
+            ds = f[path]
+            ds.resize((ds.shape[0] + 1, *ds.shape[1:]))
+            ds[-1] = value
+        f.flush()
+
     def close(self, flush: bool = True) -> None:
         """Write what is buffered (unless not ``flush``: after a failed write) and close the file."""
         if self._h5 is None:

@@ -10,8 +10,10 @@ role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``, ``max_wear_slider_m
 ``mass_audit_rel_error``, ``heat_audit_rel_error`` (the energy balance) and
 ``partition_audit_rel_error`` (:mod:`cosim.post.audits`), ``reassemblies`` (ALE re-assemblies),
 ``t_end_s``, ``frequency_Hz``, ``glass``, ``warnings`` (list of text: the scenario's and the
-validity checks') and ``validity`` (:mod:`cosim.validity`), ``timings_s`` (set-up, each
-component, acceleration, rollback, recording, figures).
+validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys of
+:mod:`cosim.tribometer` (``normal_control``, ``motion``, ``cycles_reached``,
+``cycles_simulated``, ``duty_ratio``, ``cycle_jump``), ``timings_s`` (set-up, each component,
+acceleration, rollback, recording, figures).
 """
 
 from __future__ import annotations
@@ -22,12 +24,16 @@ from pathlib import Path
 
 import numpy as np
 
+from components.kinematics import end_time
+
 from . import validity
+from .cycle_jump import CycleJumps
 from .post import audits
 from .master import CouplingError, Master
 from .results import Recorder, write_summary
 from .run_folder import OutputWriteError, claim, write_text
 from .scene import GROUPS, build_scene
+from .tribometer import tribometer_summary
 
 
 def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = False) -> dict:
@@ -53,10 +59,14 @@ def _run(scenario, out: Path, observers) -> dict:
     except ValueError:  # e.g. a component without rollback in an iterative scheme
         scene.terminate()
         raise
-    error, write_failed, end = None, False, None
+    error, write_failed, end, jumps = None, False, None, None
     try:
         try:
-            master.run(0.0, scenario.get("loading.t_end"))
+            if scenario.get("cycle_jump.enabled"):
+                jumps = CycleJumps(scene, master, recorder)
+                jumps.run()
+            else:
+                master.run(0.0, end_time(scenario.get))
         except CouplingError as exc:
             error = str(exc)
         except OutputWriteError as exc:
@@ -69,7 +79,7 @@ def _run(scenario, out: Path, observers) -> dict:
         end = recorder.state_fields() if master.windows else None
     finally:
         scene.terminate()
-    summary = summarize(scene, master, recorder, error, end)
+    summary = summarize(scene, master, recorder, error, end, jumps.summary() if jumps else None)
     summary["timings_s"] = {"setup": setup_s, **master.timings}
     recorder.close(flush=not write_failed)
     h5 = out / "results.h5"
@@ -107,10 +117,11 @@ def _run(scenario, out: Path, observers) -> dict:
     return summary
 
 
-def summarize(scene, master, recorder, error, end=None) -> dict:
+def summarize(scene, master, recorder, error, end=None, jumps: dict | None = None) -> dict:
     """The summary of a finished (or failed) run, from the master's records, the fields and the
     recorded series; ``end``: the nodal fields at the end (Recorder.state_fields), for the
-    validity checks."""
+    validity checks; ``jumps``: the cycle-jump summary
+    (:meth:`cosim.cycle_jump.CycleJumps.summary`)."""
     import h5py
 
     fields = master.fields
@@ -155,6 +166,8 @@ def summarize(scene, master, recorder, error, end=None) -> dict:
         "t_end_s": master.windows[-1].t + master.windows[-1].dt if master.windows else 0.0,
         "frequency_Hz": scene.scenario.get("loading.frequency"),
         "glass": bool(scene.scenario.get("physics.glass")),
+        **tribometer_summary(scene, fields, master.windows[-1].t + master.windows[-1].dt
+                             if master.windows else 0.0, jumps),
         "warnings": [*scene.scenario.warnings, *warnings],
         "validity": checks,
     }

@@ -34,8 +34,11 @@ from typing import Any
 import numpy as np
 
 from components import registry
-from components.geometry import SceneGeometry, build_meshes
-from components.materials import Material
+from components.fe import boundary_weights, contact_nodes
+from components.geometry import build_meshes, geometry_from_scenario
+from components.kinematics import (end_time, kinematics_from_scenario, normal_load_from_scenario,
+                                   track_average)
+from components.materials import Material, effective_modulus
 from components.roles import BuildContext, WearSite
 
 from . import scene3d
@@ -80,6 +83,9 @@ class Scene:
     events: list[float]
     regions: dict[str, np.ndarray] = field(default_factory=dict)  # base region -> base node idx
     _contact_x: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    # wear field -> recession (m) added to its wear component's own h: the cycles that cycle
+    # jumping extrapolated (cosim.cycle_jump); empty without jumps
+    offsets: dict[str, np.ndarray] = field(default_factory=dict)
 
     @property
     def components(self) -> list[str]:
@@ -92,6 +98,12 @@ class Scene:
         if body not in self._contact_x:
             self._contact_x[body] = self.structural.contact_coordinates(body)[:, 0]
         return self._contact_x[body]
+
+    def contact_weights(self, body: str) -> np.ndarray:
+        """Lumped contact weights (m) of ``body``'s contact nodes on its reference mesh: the
+        weights its contact force and its ALE audit integrate with."""
+        mesh = self.meshes[body]
+        return boundary_weights(mesh, contact_nodes(mesh))
 
     @functools.cached_property
     def midpoints(self) -> tuple[int, int]:
@@ -126,18 +138,14 @@ def build_scene(scenario) -> Scene:
     """Create the components, stages and fields of ``scenario`` (a validated cosim.scenario)."""
     g = scenario.get
     glass = bool(g("physics.glass"))
-    geometry = SceneGeometry(
-        slider_length=g("geometry.slider_length"), slider_height=g("geometry.slider_height"),
-        base_length=g("geometry.base_length"), base_height=g("geometry.base_height"),
-        glass=(g("geometry.glass_x0"), g("geometry.glass_x1"), g("geometry.glass_depth"))
-        if glass else None,
-        stroke_amplitude=g("loading.amplitude"), contact_spacing=g("mesh.contact_spacing"),
-        surface_height=g("mesh.surface_height"), grading=g("mesh.grading"))
+    mats = {name: material(g(f"materials.{name}")) for name in ("slider", "base", "glass")}
+    load = normal_load_from_scenario(g)
+    geometry = geometry_from_scenario(g, effective_modulus(mats["slider"], mats["base"]),
+                                      None if load is None else load.peak)
     if g("geometry.dimension") == 3:  # the paper's 3D half model (cosim/scene3d.py)
         geometry, (slider_mesh, base_mesh) = scene3d.meshes_3d(scenario, geometry)
     else:
         slider_mesh, base_mesh = build_meshes(geometry, g("mesh.level"))
-    mats = {name: material(g(f"materials.{name}")) for name in ("slider", "base", "glass")}
     thermal_on = bool(g("physics.thermal"))
     ctx = BuildContext(scenario, {"slider": slider_mesh, "base": base_mesh}, mats,
                        {"glass": mats["glass"]} if glass else {}, T0=g("loading.T0"),
@@ -213,7 +221,7 @@ def _wire(scene: Scene, sites: list[WearSite], strain_on: bool) -> None:
         scene.stages.append(Stage(
             scene.wear[site.name], tuple(src.values()), (out_field,),
             lambda f, src=src, sub=sub: {k: f[v][sub] for k, v in src.items()},
-            lambda out, out_field=out_field: {out_field: out["h"]}))
+            _wear_scatter(scene, site, out_field)))
     for stage in scene.stages:  # every exchanged field starts from its component's initial outputs
         for key, value in stage.scatter(stage.component.get_outputs()).items():
             fields.setdefault(key, np.array(value, dtype=float))
@@ -235,6 +243,24 @@ def _wire(scene: Scene, sites: list[WearSite], strain_on: bool) -> None:
                                        front_inputs, lambda out: dict(out)))
 
 
+def _wear_scatter(scene: Scene, site: WearSite, out_field: str):
+    """The wear stage's map from its outputs to the field store: the recession ``h``, or, for the
+    rotating body of a continuous motion, ``h`` averaged over its track
+    (:func:`components.kinematics.track_average`: duty ratio x the contact mean); with cycle
+    jumping, plus the extrapolated recession ``scene.offsets`` (exact for wear laws whose rate
+    does not depend on h, which holds for every shipped law)."""
+    g = scene.scenario.get
+    if g("loading.motion") != "continuous" or g("loading.rotating_body") != site.body:
+        own = lambda h: h  # noqa: E731
+    else:
+        weights = scene.contact_weights(site.body)[site.nodes]
+        track = g("loading.track_length")
+        own = lambda h: track_average(weights, h, track)  # noqa: E731
+    if not g("cycle_jump.enabled"):
+        return lambda out: {out_field: own(out["h"])}
+    return lambda out: {out_field: own(out["h"]) + scene.offsets.get(out_field, 0.0)}
+
+
 def _settings(scenario) -> Settings:
     g = scenario.get
     return Settings(
@@ -250,6 +276,7 @@ def _settings(scenario) -> Settings:
 
 def _events(scenario) -> list[float]:
     g = scenario.get
-    t_end = g("loading.t_end")
-    events = [g("loading.t_press"), g("loading.t_slide")] + list(g("output.snapshots"))
+    t_end = end_time(g)
+    motion = [] if g("cycle_jump.enabled") else kinematics_from_scenario(g).events(t_end)
+    events = [g("loading.t_press"), g("loading.t_slide")] + list(g("output.snapshots")) + motion
     return sorted({t for t in events if 0 < t < t_end})

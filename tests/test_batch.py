@@ -102,9 +102,11 @@ def test_bad_batch_files_name_the_key(tmp_path):
 
 def test_the_tables_show_each_run_s_warnings(tmp_path, monkeypatch):
     import cosim.post.compare
+    import cosim.post.histories
     from cosim.batch import Run, write_comparison
 
     monkeypatch.setattr(cosim.post.compare, "comparison_figures", lambda *args: None)
+    monkeypatch.setattr(cosim.post.histories, "history_figures", lambda *args: None)
     runs = [Run(f"r{i}", "r", tmp_path / "s.toml", (), (("loading.frequency", f),))
             for i, f in enumerate((0.3, 0.5))]
     rows = [{"run": "r0", "label": "r", "loading.frequency": 0.3, "status": "ok", "windows": 1,

@@ -26,7 +26,7 @@ def _history(folder: Path) -> dict[str, np.ndarray]:
                 "base": dataset(f, "midpoint/h_base")}
 
 
-def _unit(key: str | None) -> str:
+def axis_unit(key: str | None) -> str:
     """' <unit>' of a scenario key for axis text (Hz for 1/s), '' if none or dimensionless."""
     from ..scenario import schema
 
@@ -44,7 +44,7 @@ def comparison_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> li
     colours = plt.cm.viridis(np.linspace(0.1, 0.85, max(len(values), 1)))
     hist = {r["run"]: _history(out / r["run"]) for r in rows}
     name = key.rsplit(".", 1)[-1] if key else ""
-    unit = _unit(key)
+    unit = axis_unit(key)
     paths = []
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))

@@ -80,11 +80,15 @@ def run_figures(h5_path: Path, out: Path) -> list[Path]:
 
 
 def run_title(f) -> str:
-    """The run's pair and frequency for figure titles (and in 3D the glass strip's half-width),
+    """The run's pair and frequency for figure titles (and in 3D the glass strip's half-width;
+    in a tribometer scene, a slider shape other than the flat punch, its materials and shape),
     from the scenario stored in the open results file ``f``."""
     sc = stored_scenario(f)
     glass = sc["physics"]["glass"]
     pair = "with glass strip" if glass else "reference pair"
+    if sc["geometry"].get("slider_shape", "flat") != "flat":
+        pair = f"{sc['materials']['slider']['name']} {sc['geometry']['slider_shape']} on " \
+               f"{sc['materials']['base']['name']}"
     half_width = sc["geometry"].get("glass_half_width") if sc["geometry"].get("dimension") == 3 \
         else None
     extent = f", w_g = {1e3 * half_width:g} mm" if glass and half_width is not None else ""

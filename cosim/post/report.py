@@ -36,7 +36,9 @@ ORDER = ("status", "error", "windows", "rejected_windows", "iterations_mean", "i
          "max_wear_slider_m",
          "max_wear_base_m", "max_temperature_slider_K", "max_temperature_base_K",
          "mass_audit_rel_error", "heat_audit_rel_error", "partition_audit_rel_error",
-         "reassemblies", "t_end_s", "frequency_Hz", "glass", "warnings", "validity", "timings_s",
+         "reassemblies", "t_end_s", "frequency_Hz", "glass", "normal_control", "motion",
+         "cycles_reached", "cycles_simulated", "remeshes", "mesh_quality", "duty_ratio",
+         "cycle_jump", "warnings", "validity", "timings_s",
          "wall_time_s")
 
 

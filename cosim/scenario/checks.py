@@ -21,8 +21,11 @@ from typing import Any, Iterable
 from components import registry
 from components.fmi.build import shipped_laws
 from components.friction import stribeck
+from components.geometry import shape_checks
 from components.keys import Key
+from components.kinematics import end_time, loading_checks
 from cosim import scene3d
+from cosim.cycle_jump import jump_checks
 
 from ..master import Settings
 from .schema import Schema
@@ -307,6 +310,8 @@ def cross_checks(v: dict[str, Any], schema: Schema, source: str) -> list[str]:
              f"{cells:.3g} cells in the {body}: more than {MAX_CELLS:.0e}, beyond what a run can "
              "hold in memory")
     _dimension_checks(v, source, show, need)
+    errors += [f"{source}: {text}"
+               for text in loading_checks(v) + shape_checks(v) + jump_checks(v)]
     reach = v["loading.amplitude"] + v["geometry.slider_length"] / 2
     need(reach <= half + tol,
          f"{show('loading.amplitude')} + {show('geometry.slider_length')}/2 = {number_text(reach)} m "
@@ -344,15 +349,18 @@ def _mesh_cells(v: dict[str, Any]) -> dict[str, float]:
 
 
 def drop_unreachable_snapshots(v: dict[str, Any], label: str) -> list[str]:
-    """Remove from ``v["output.snapshots"]`` the times no window ends at (after
-    ``loading.t_end``, or 0); returns one warning per time dropped (``label`` names the file)."""
-    t_end = v["loading.t_end"]
+    """Remove from ``v["output.snapshots"]`` the times no window ends at (after the end,
+    ``loading.t_end`` or the last of ``loading.cycles``, or 0); returns one warning per time
+    dropped (``label`` names the file)."""
+    t_end = end_time(v.__getitem__)
     kept, warnings = [], []
     for i, t in enumerate(v["output.snapshots"]):
         if 0.0 < t <= t_end:
             kept.append(t)
         else:
-            why = (f"after loading.t_end = {toml_value(t_end)} s" if t > t_end else
+            end = ("loading.t_end" if v["loading.cycles"] == 0 else
+                   "the end of loading.cycles")
+            why = (f"after {end} = {toml_value(t_end)} s" if t > t_end else
                    "at t = 0, where no window ends")
             warnings.append(f"{label}output.snapshots[{i}] = {toml_value(t)} s is {why}: "
                             "dropped")

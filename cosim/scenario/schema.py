@@ -14,11 +14,14 @@ from typing import Iterator
 
 from components import registry
 from components.friction import FORMS
+from components.geometry import SHAPE_KEYS
+from components.kinematics import LOADING_KEYS
 from components.keys import NONNEG, POSITIVE, Key
 from components.materials import AL6061_T6, C18100, SODA_LIME_GLASS
 from components.partition import LAWS
 
 from .. import acceleration, scene3d
+from ..cycle_jump import CYCLE_JUMP_KEYS
 from ..master import SCHEMES
 
 
@@ -57,6 +60,7 @@ def _shared_keys() -> list[Key]:
         Key("geometry.glass_depth", float, 0.5e-3, "m", "depth of the glass strip below the base top",
             **POSITIVE),
         *scene3d.KEYS,
+        *SHAPE_KEYS[:3],  # slider shapes (components.geometry)
         # mesh
         Key("mesh.level", int, 1, "1", "refinement level: each level halves every element size",
             min=0, max=6),
@@ -67,6 +71,7 @@ def _shared_keys() -> list[Key]:
         Key("mesh.grading", float, 1.3, "1", "growth ratio of element sizes away from the contact",
             min=1.0, max=3.0),
         *scene3d.MESH_KEYS,
+        *SHAPE_KEYS[3:],  # meshes graded to the contact (components.geometry)
         # materials (DESIGN.md section 3)
         *_material_keys("slider", AL6061_T6, "slider"),
         *_material_keys("base", C18100, "base substrate"),
@@ -86,6 +91,7 @@ def _shared_keys() -> list[Key]:
         Key("loading.t_end", float, 6.0, "s", "end time of the run", **POSITIVE),
         Key("loading.T0", float, 293.15, "K", "initial and reference temperature of both bodies",
             **POSITIVE),
+        *LOADING_KEYS,  # motions, cycles and force control (components.kinematics)
         # physics switches (which components exist)
         Key("physics.thermal", bool, True, "", "solve heat conduction (false: isothermal at T0)"),
         Key("physics.thermal_strain", bool, True, "", "include thermal strain in the structural model"),
@@ -133,6 +139,7 @@ def _shared_keys() -> list[Key]:
         Key("coupling.reuse", int, 8, "1", "IQN-ILS: past windows whose secant pairs are reused",
             min=0, max=100),
         Key("coupling.qr_filter", float, 1e-8, "1", "IQN-ILS: QR filter threshold", **POSITIVE),
+        *CYCLE_JUMP_KEYS,  # long-term wear (cosim.cycle_jump)
         # output
         Key("output.snapshots", list[float], [2.0, 3.0, 4.0, 5.0], "s",
             "times of full-field snapshots", **NONNEG),

@@ -1,0 +1,283 @@
+"""Loading of the slider: its prescribed rigid motion and the normal load (DESIGN.md sections 3, 3b).
+
+The slider frame moves rigidly. Vertically it follows ``Y(t)`` (displacement control: approach,
+then press) or carries a normal force per unit depth ``P'(t)`` with ``Y`` an unknown of the
+structural solve (force control, :class:`NormalLoad`). Along the base it moves by ``X(t)``:
+
+- ``sinusoidal`` (the paper): ``X = A sin(2 pi f (t - t_slide))``;
+- ``triangular``: ``X`` goes 0 -> +A -> 0 -> -A -> 0 per cycle at the constant speed ``4 A f``
+  (fretting: A of micrometres); the speed reverses at ``t_slide + (k + 1/2) / (2 f)``;
+- ``continuous``: sliding against a rotating counterface (pin-on-disc, block-on-ring): the
+  contact stays in place (``X = 0``) and the slip speed ``V = slip_speed`` is prescribed; the
+  rotating body's wear is averaged over its track (see :func:`track_average`).
+
+Before ``t_slide`` nothing slides. The speed of a window is the one at its end, and at a kink
+(``t_slide``, a triangular reversal) ``V`` is the left limit, so a window that ends on a kink
+moves as the window before it.
+
+Units: m, s, N/m (force per unit depth in 2D).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .keys import NONNEG, POSITIVE, Key
+
+MOTIONS = ("sinusoidal", "triangular", "continuous")
+CONTROLS = ("displacement", "force")
+BODIES = ("slider", "base")
+
+LOADING_KEYS = (
+    Key("loading.motion", str, MOTIONS[0], "",
+        "slider motion: 'sinusoidal' X = A sin(2 pi f (t - t_slide)) (the paper), 'triangular' "
+        "(0 -> +A -> 0 -> -A -> 0 at speed 4 A f; fretting), 'continuous' (X = 0, slip speed "
+        "loading.slip_speed against a rotating counterface)", choices=MOTIONS),
+    Key("loading.slip_speed", float, 0.01, "m/s",
+        "continuous motion: prescribed slip speed of the rotating counterface", **POSITIVE),
+    Key("loading.rotating_body", str, "base", "",
+        "continuous motion: the body that rotates ('base': pin-on-disc, 'slider': block-on-ring); "
+        "its wear is the contact's worn area spread over its track", choices=BODIES),
+    Key("loading.track_length", float, 0.1, "m",
+        "continuous motion: length of the rotating body's wear track (2 pi r); duty ratio = "
+        "contact length / track length", **POSITIVE),
+    Key("loading.cycles", int, 0, "1",
+        "number of stroke cycles after t_slide; > 0 replaces loading.t_end by t_slide + "
+        "cycles / frequency (with cycle jumping, the cycles reached)", min=0, max=10**9),
+    Key("loading.normal.control", str, CONTROLS[0], "",
+        "normal loading of the slider top: 'displacement' (Y(t) prescribed: gap0, press_depth) "
+        "or 'force' (the top's vertical rigid motion is solved for the force)", choices=CONTROLS),
+    Key("loading.normal.force", float, 0.0, "N/m",
+        "force control: constant normal force per unit depth, ramped smoothly (cubic "
+        "smoothstep) from 0 over [0, t_press]; used when loading.normal.times is empty",
+        **NONNEG),
+    Key("loading.normal.times", list[float], [], "s",
+        "force control: times of a tabulated force history (increasing; empty: the constant "
+        "force); linear between them, held constant before the first and after the last",
+        **NONNEG),
+    Key("loading.normal.values", list[float], [], "N/m",
+        "force control: the tabulated normal force per unit depth at loading.normal.times",
+        **NONNEG),
+)
+
+
+def smoothstep(s: float) -> float:
+    """Cubic smoothstep of s clipped to [0, 1]: 0 -> 1 with zero slope at both ends."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """Prescribed rigid motion of the slider frame, SI units (see the module docstring).
+
+    ``Y(t)``: height of the slider's undeformed contact surface above the base's; it falls
+    smoothly (cubic smoothstep) from ``gap0`` to ``-press_depth`` over ``[0, t_press]`` (unused
+    under force control). ``X(t)``, ``V(t) = dX/dt``: the sliding offset and speed of ``motion``.
+    """
+
+    gap0: float = 1e-3
+    press_depth: float = 5e-6
+    t_press: float = 0.5
+    t_slide: float = 1.5
+    amplitude: float = 5e-3
+    frequency: float = 0.5
+    motion: str = "sinusoidal"
+    slip_speed: float = 0.01
+    track_length: float = 0.1
+
+    def __post_init__(self):
+        for key in ("gap0", "t_press", "frequency", "slip_speed", "track_length"):
+            if not getattr(self, key) > 0:
+                raise ValueError(f"loading.{key} = {getattr(self, key)} must be > 0")
+        if not self.t_slide >= self.t_press:
+            raise ValueError(f"loading.t_slide = {self.t_slide} s must be >= t_press = {self.t_press} s")
+        if self.amplitude < 0 or self.press_depth < 0:
+            raise ValueError("loading.amplitude and loading.press_depth must be >= 0")
+        if self.motion not in MOTIONS:
+            raise ValueError(f"loading.motion = {self.motion!r}; expected one of {MOTIONS}")
+
+    @property
+    def period(self) -> float:
+        """Duration (s) of one cycle: a stroke cycle 1/f, or one revolution of the counterface
+        (track_length / slip_speed) in ``continuous``."""
+        return self.track_length / self.slip_speed if self.motion == "continuous" else 1.0 / self.frequency
+
+    def Y(self, t: float) -> float:
+        """Vertical offset (m) of the slider frame under displacement control."""
+        return (self.gap0 + self.press_depth) * (1.0 - smoothstep(t / self.t_press)) - self.press_depth
+
+    def _quarter(self, t: float) -> int:
+        """Index of the quarter cycle that a window ending at t (> t_slide) lies in (left limit
+        at the quarter boundaries)."""
+        return math.ceil(4.0 * self.frequency * (t - self.t_slide) - 1e-9) - 1
+
+    def X(self, t: float) -> float:
+        """Sliding offset (m) of the slider frame along the base."""
+        if t < self.t_slide or self.motion == "continuous":
+            return 0.0
+        if self.motion == "sinusoidal":
+            return self.amplitude * math.sin(2.0 * math.pi * self.frequency * (t - self.t_slide))
+        phase = self.frequency * (t - self.t_slide)
+        phase -= math.floor(phase)
+        tri = 4.0 * phase if phase < 0.25 else (2.0 - 4.0 * phase if phase < 0.75 else 4.0 * phase - 4.0)
+        return self.amplitude * tri
+
+    def slip_offset(self, t: float) -> float:
+        """Rigid tangential displacement (m) of the slider against the base's surface: ``X(t)``
+        for the reciprocating motions, the counterface's travel ``slip_speed (t - t_slide)`` in
+        ``continuous`` (where the contact stays at X = 0). Coulomb friction measures slip by it."""
+        if self.motion == "continuous":
+            return self.slip_speed * max(t - self.t_slide, 0.0)
+        return self.X(t)
+
+    def V(self, t: float) -> float:
+        """Sliding speed dX/dt (m/s); the slip speed of the counterface in ``continuous``."""
+        if t <= self.t_slide:
+            return 0.0
+        if self.motion == "continuous":
+            return self.slip_speed
+        w = 2.0 * math.pi * self.frequency
+        if self.motion == "sinusoidal":
+            return self.amplitude * w * math.cos(w * (t - self.t_slide))
+        forward = self._quarter(t) % 4 in (0, 3)
+        return (1.0 if forward else -1.0) * 4.0 * self.amplitude * self.frequency
+
+    def events(self, t_end: float) -> list[float]:
+        """Times (s) in (t_slide, t_end) where a window must end: the triangular reversals."""
+        if self.motion != "triangular":
+            return []
+        quarter = 0.25 / self.frequency
+        n = math.floor((t_end - self.t_slide) / (2 * quarter) + 0.5)
+        return [t for t in (self.t_slide + quarter * (2 * k + 1) for k in range(n + 1))
+                if self.t_slide < t < t_end]
+
+    def sliding_distance(self, t0: float, t1: float, samples: int = 4096) -> float:
+        """Rigid sliding distance (m) between t0 and t1 (s): the integral of |V| (exact for the
+        triangular and continuous motions, midpoint rule with ``samples`` points otherwise)."""
+        t0, t1 = max(t0, self.t_slide), max(t1, self.t_slide)
+        if t1 <= t0:
+            return 0.0
+        if self.motion == "continuous":
+            return self.slip_speed * (t1 - t0)
+        if self.motion == "triangular":  # the stroke is linear between reversals: |dX| summed
+            knots = [t0, *[t for t in self.events(t1) if t > t0], t1]
+            return float(sum(abs(self.X(b) - self.X(a)) for a, b in zip(knots, knots[1:])))
+        t = t0 + (t1 - t0) * (np.arange(samples) + 0.5) / samples
+        return float(np.sum(np.abs([self.V(s) for s in t])) * (t1 - t0) / samples)
+
+
+@dataclass(frozen=True)
+class NormalLoad:
+    """Normal force per unit depth (N/m) on the slider's top under force control.
+
+    Constant ``force`` ramped by a cubic smoothstep over ``[0, t_ramp]``, or, if ``times`` is
+    given, the tabulated history ``values`` at ``times`` (linear between them, constant outside).
+    """
+
+    force: float = 0.0
+    t_ramp: float = 0.5
+    times: tuple[float, ...] = ()
+    values: tuple[float, ...] = ()
+
+    def __post_init__(self):
+        if len(self.times) != len(self.values):
+            raise ValueError(f"loading.normal.times has {len(self.times)} entries but "
+                             f"loading.normal.values has {len(self.values)}")
+        if np.any(np.diff(self.times) <= 0):
+            raise ValueError(f"loading.normal.times = {list(self.times)} must increase")
+        if self.force < 0 or any(v < 0 for v in self.values):
+            raise ValueError("loading.normal.force and loading.normal.values must be >= 0 N/m")
+        if not self.times and not self.force > 0:
+            raise ValueError(f"loading.normal.force = {self.force} N/m must be > 0 under force "
+                             "control (or give loading.normal.times and values)")
+
+    def __call__(self, t: float) -> float:
+        """The normal force (N/m) at time t (s)."""
+        if self.times:
+            return float(np.interp(t, self.times, self.values))
+        return self.force * smoothstep(t / self.t_ramp)
+
+    @property
+    def peak(self) -> float:
+        """The largest force (N/m) of the history."""
+        return max(self.values) if self.times else self.force
+
+
+def load_function(normal_load) -> Callable[[float], float] | None:
+    """``normal_load`` (None, a constant N/m, or a callable of t) as a callable of t, or None."""
+    if normal_load is None or callable(normal_load):
+        return normal_load
+    value = float(normal_load)
+    if not value >= 0:
+        raise ValueError(f"normal_load = {normal_load} N/m must be >= 0")
+    return lambda t: value
+
+
+def kinematics_from_scenario(get) -> Kinematics:
+    """The :class:`Kinematics` of a scenario (``get``: dotted key -> SI value)."""
+    return Kinematics(**{k: get(f"loading.{k}") for k in (
+        "gap0", "press_depth", "t_press", "t_slide", "amplitude", "frequency", "motion",
+        "slip_speed", "track_length")})
+
+
+def normal_load_from_scenario(get) -> NormalLoad | None:
+    """The :class:`NormalLoad` of a force-controlled scenario, None under displacement control."""
+    if get("loading.normal.control") != "force":
+        return None
+    return NormalLoad(get("loading.normal.force"), get("loading.t_press"),
+                      tuple(get("loading.normal.times")), tuple(get("loading.normal.values")))
+
+
+def end_time(get) -> float:
+    """End (s) of the simulated time of a run without cycle jumping: ``loading.t_end``, or
+    ``t_slide + cycles x period`` when ``loading.cycles > 0``."""
+    cycles = get("loading.cycles")
+    return (get("loading.t_end") if cycles == 0
+            else get("loading.t_slide") + cycles * kinematics_from_scenario(get).period)
+
+
+def loading_checks(v: dict) -> list[str]:
+    """Relations between the loading keys of a scenario (``v``: dotted key -> value), as
+    messages naming the keys and values (empty if all hold)."""
+    errors = []
+    if v["loading.normal.control"] == "force":
+        times, values = v["loading.normal.times"], v["loading.normal.values"]
+        if len(times) != len(values):
+            errors.append(f"loading.normal.times has {len(times)} entries but "
+                          f"loading.normal.values has {len(values)}: give one force per time")
+        elif times and np.any(np.diff(times) <= 0):
+            errors.append(f"loading.normal.times = {times} s must increase")
+        elif not times and not v["loading.normal.force"] > 0:
+            errors.append(f"loading.normal.force = {v['loading.normal.force']} N/m must be > 0 "
+                          "under loading.normal.control = \"force\" (or give loading.normal.times "
+                          "and loading.normal.values)")
+    if v["loading.motion"] == "triangular":
+        quarter = 0.25e6 / v["loading.frequency"]  # quarter period in clock ticks (1 us)
+        if abs(quarter - round(quarter)) > 1e-6:
+            errors.append(f"loading.frequency = {v['loading.frequency']} 1/s: the triangular "
+                          "stroke reverses every quarter period 1/(4 f), which must be a whole "
+                          "number of microseconds (the master's clock tick)")
+    if (v["loading.motion"] == "continuous" and v["loading.rotating_body"] == "base"
+            and v["physics.glass"]):
+        errors.append("loading.rotating_body = \"base\" with physics.glass = true: a rotating "
+                      "base is averaged over its whole track, which a glass strip does not fill")
+    return errors
+
+
+def track_average(weights: np.ndarray, h_local: np.ndarray, track_length: float) -> np.ndarray:
+    """Recession (m) of a rotating body: every point of its track passes the whole contact once
+    per revolution, so it recedes uniformly by the contact's worn area over the track,
+    ``sum(w h_local) / track_length`` = duty ratio x the contact-mean of the local recession
+    (``weights``: contact weights, m; ``h_local``: recession of the contact points as if they
+    stayed in contact, m)."""
+    return np.full(h_local.shape, float(weights @ h_local) / track_length)
+
+
+def duty_ratio(weights: np.ndarray, p: np.ndarray, track_length: float) -> float:
+    """Contact length (sum of the weights of the loaded points, m) over the track length."""
+    return float(np.sum(weights[p > 0])) / track_length

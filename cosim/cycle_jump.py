@@ -1,0 +1,254 @@
+"""Long-term wear by cycle jumping (issue 12, DESIGN.md section 3b).
+
+Simulate a cycle, extrapolate the wear of the next ``dN - 1`` cycles from its per-cycle wear
+increment, simulate the cycle that completes the block of ``dN``, and repeat. The wear
+components keep integrating the simulated cycles only; the extrapolated recession is an
+offset the scene adds to their output ``h`` (``Scene.offsets``), which leaves every FMU as it
+is and is exact for laws whose rate does not depend on h (every shipped law). Heat and the
+temperature are not extrapolated: a jump assumes the thermal field repeats from cycle to cycle.
+
+Error control: after the simulated cycle that completes a block, the change of the per-cycle
+wear increment ``dh`` and of the contact pressure ``p`` (the slider's, averaged over the cycle)
+against the cycle before the jump,
+``e = max(|dh_k - dh_{k-1}|_1 / |dh_k|_1, |p_k - p_{k-1}|_1 / |p_k|_1)`` (norms weighted by the
+contact weights, dh per wear region), estimates the relative error of the jump's extrapolated
+wear (twice it, for a linearly changing increment). The cycle mean keeps the estimate from
+seeing each contact-edge node that the wear brings into contact at some instant of the cycle
+(the pressure at one instant jumps by that node's share, about 1 % on McColl's case). A block with ``e`` above
+``cycle_jump.tolerance`` is rejected: the master rolls every component, the fields and the
+clock back to before the extrapolation (:meth:`cosim.master.Master.checkpoint`), the recorder
+forgets the windows since, and the block is redone shorter, ``dN <- dN max(0.2, 0.9 tol / e)``.
+Accepted, the next block is ``dN min(growth, max(0.2, 0.9 tol / e))`` long (no longer than
+the redone one right after a rejection, which keeps the lengths from see-sawing), within
+``[1, max_jump]``, and no block crosses an entry of ``cycle_jump.output_cycles`` or the end
+(``loading.cycles``). With ``cycle_jump.fixed_jump > 0`` every block has that length (the
+published models' practice) and ``e`` is only reported. Within a window, the master's strict
+convergence, rollback and step cuts apply as always.
+
+``results.h5`` gets ``/cycle_jump/{cycle, delta_N, t, error_estimate, rejected}`` (one row per
+accepted block: the cycles reached, the block's length, the simulated time at its end (s), its
+``e`` and the rejections before it) and the profiles at the block's end,
+``/cycle_jump/{h_slider (J x ns), h_base (J x nb), p_slider (J x ns), p_base (J x nb)}`` (m, Pa).
+``summary.json`` gets ``cycle_jump`` (:meth:`CycleJumps.summary`) and ``cycles_reached``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from components.keys import POSITIVE, Key
+from components.kinematics import kinematics_from_scenario
+
+CYCLE_JUMP_KEYS = (
+    Key("cycle_jump.enabled", bool, False, "",
+        "long-term wear by cycle jumping: simulate a cycle, extrapolate the wear of the next "
+        "ones, repeat, up to loading.cycles (cosim/cycle_jump.py)"),
+    Key("cycle_jump.tolerance", float, 0.05, "1",
+        "largest relative change, per jump, of the per-cycle wear increment and of the contact "
+        "pressure (the jump's error estimate); a longer jump is rejected and redone shorter",
+        max=1.0, **POSITIVE),
+    Key("cycle_jump.max_jump", int, 1000, "1", "longest block of cycles one jump covers",
+        min=1, max=10**8),
+    Key("cycle_jump.growth", float, 2.0, "1", "largest factor from one block length to the next",
+        min=1.0, max=100.0),
+    Key("cycle_jump.fixed_jump", int, 0, "1",
+        "0: adaptive block lengths; > 0: every block this long (no error control, e reported)",
+        min=0, max=10**8),
+    Key("cycle_jump.start_cycles", int, 2, "1",
+        "cycles simulated one by one before the first jump", min=2, max=10**6),
+    Key("cycle_jump.output_cycles", list[float], [], "1",
+        "cycle counts the blocks land on exactly (their profiles are in results.h5)",
+        **POSITIVE),
+)
+
+
+def jump_checks(v: dict) -> list[str]:
+    """Relations between the cycle-jump keys (``v``: dotted key -> value), as messages."""
+    if not v["cycle_jump.enabled"]:
+        return []
+    errors = []
+    if v["loading.cycles"] == 0:
+        errors.append("cycle_jump.enabled = true needs loading.cycles > 0 (the cycles to reach)")
+    period = (v["loading.track_length"] / v["loading.slip_speed"]
+              if v["loading.motion"] == "continuous" else 1.0 / v["loading.frequency"])
+    if abs(period * 1e6 - round(period * 1e6)) > 1e-6:
+        errors.append(f"cycle_jump.enabled = true: the cycle ({period:.9g} s, from "
+                      "loading.frequency or loading.track_length / loading.slip_speed) must be a "
+                      "whole number of microseconds (the master's clock tick)")
+    for i, n in enumerate(v["cycle_jump.output_cycles"]):
+        if n != int(n) or n > v["loading.cycles"]:
+            errors.append(f"cycle_jump.output_cycles[{i}] = {n} must be a whole number of cycles "
+                          f"<= loading.cycles = {v['loading.cycles']}")
+    return errors
+
+
+@dataclass
+class _Pending:
+    """A block whose extrapolation is not accepted yet: where to return, and what it used."""
+
+    checkpoint: dict
+    cycles: int
+    t_cycle: float
+    offsets: dict[str, np.ndarray]
+    increment: dict[str, np.ndarray]
+    windows: int
+
+
+class CycleJumps:
+    """Drives ``master`` (started by :meth:`run`) through the cycles of ``scene`` with jumps,
+    recording each accepted block with ``recorder`` (:class:`cosim.results.Recorder`)."""
+
+    def __init__(self, scene, master, recorder):
+        g = scene.scenario.get
+        self.scene, self.master, self.recorder = scene, master, recorder
+        self.kinematics = kinematics_from_scenario(g)
+        self.target = int(g("loading.cycles"))
+        self.tolerance, self.max_jump = g("cycle_jump.tolerance"), g("cycle_jump.max_jump")
+        self.growth, self.fixed = g("cycle_jump.growth"), g("cycle_jump.fixed_jump")
+        self.start_cycles = g("cycle_jump.start_cycles")
+        self.stops = sorted({int(n) for n in g("cycle_jump.output_cycles")} | {self.target})
+        self.fields = [f for f in ("h_slider", "h_base_substrate", "h_base_glass")
+                       if f in master.fields]
+        self.weights = self._field_weights()
+        self.slider_weights = scene.contact_weights("slider")
+        self.cycles, self.simulated, self.rejected = 0, 0, 0
+        self.lengths: list[int] = []
+        self._p_integral = 0.0  # integral of the slider's p over the running cycle (Pa s)
+        self._just_rejected = False
+        master.observers.append(self)
+
+    # -- observer: the cycle-mean pressure ----------------------------------------------------
+    def start(self, master) -> None:
+        """Observer protocol: nothing to do at the start."""
+
+    def window(self, master, record) -> None:
+        """Observer protocol: add the window's pressure to the running cycle's integral."""
+        self._p_integral = self._p_integral + record.dt * master.fields["p"]
+
+    def finish(self, master) -> None:
+        """Observer protocol: nothing to do at the end."""
+
+    def _field_weights(self) -> dict[str, np.ndarray]:
+        """Contact weights (m) of the nodes of each wear field."""
+        w_s, w_b = self.scene.contact_weights("slider"), self.scene.contact_weights("base")
+        out = {"h_slider": w_s}
+        for region, idx in self.scene.regions.items():
+            out[f"h_base_{region}"] = w_b[idx]
+        return {f: out[f] for f in self.fields}
+
+    # -- the loop -------------------------------------------------------------------------
+    def run(self) -> dict:
+        """Run from t = 0 to ``loading.cycles`` cycles; returns :meth:`summary`."""
+        m, k = self.master, self.kinematics
+        try:
+            m.start(0.0)
+            m.advance(k.t_slide)
+            t_cycle, length, pending, previous, rejected_here = k.t_slide, 1, None, None, 0
+            while self.cycles < self.target:
+                start = {f: m.fields[f].copy() for f in self.fields}
+                m.add_events([t for t in k.events(t_cycle + k.period) if t > t_cycle])
+                self._p_integral = 0.0
+                m.advance(t_cycle + k.period)
+                t_cycle += k.period
+                self.simulated += 1
+                increment = {f: m.fields[f] - start[f] for f in self.fields}
+                p_mean = self._p_integral / k.period
+                error = self.change(previous, increment, p_mean) if previous else math.inf
+                if pending is not None and not self.fixed and error > self.tolerance:
+                    self.rejected += 1
+                    self._just_rejected = True
+                    rejected_here += 1
+                    m.rollback(pending.checkpoint)
+                    self.recorder.rollback(pending.windows)
+                    self.scene.offsets = {f: v.copy() for f, v in pending.offsets.items()}
+                    self.cycles, t_cycle = pending.cycles, pending.t_cycle
+                    self.simulated -= 1
+                    length = max(1, math.floor(length * max(0.2, 0.9 * self.tolerance / error)))
+                    if length > 1:
+                        self._extrapolate(pending.increment, length)
+                    else:
+                        m.release(pending.checkpoint)
+                        pending = None
+                    continue
+                if pending is not None:
+                    m.release(pending.checkpoint)
+                    pending = None
+                self.cycles += 1
+                self.lengths.append(length)
+                self._record(length, error, rejected_here)
+                grow = not self._just_rejected
+                self._just_rejected = False
+                rejected_here, previous = 0, (increment, p_mean)
+                if self.cycles >= self.target:
+                    break
+                length = self._next_length(length, error, grow)
+                if length > 1:
+                    pending = _Pending(m.checkpoint(), self.cycles, t_cycle,
+                                       {f: v.copy() for f, v in self.scene.offsets.items()},
+                                       increment, len(m.windows))
+                    self._extrapolate(increment, length)
+            m.finish()
+        finally:
+            m.release_states()
+        return self.summary()
+
+    def _next_length(self, length: int, error: float, grow: bool = True) -> int:
+        """Length of the next block after one of ``length`` cycles with error estimate ``error``
+        (not longer, if ``grow`` is false: right after a rejection)."""
+        if self.fixed:
+            new = self.fixed
+        elif self.simulated < self.start_cycles or not math.isfinite(error):
+            new = 1
+        else:
+            factor = min(self.growth if grow else 1.0,
+                         max(0.2, 0.9 * self.tolerance / max(error, 1e-300)))
+            new = max(1, min(self.max_jump, math.floor(length * factor)))
+        stop = next(n for n in self.stops if n > self.cycles)
+        return max(1, min(new, stop - self.cycles))
+
+    def _extrapolate(self, increment: dict[str, np.ndarray], length: int) -> None:
+        """Add the wear of ``length - 1`` cycles of ``increment`` (m per cycle) to the fields and
+        the scene's offsets; the predictor and the acceleration restart from the new fields."""
+        m = self.master
+        for f, d in increment.items():
+            extra = (length - 1) * d
+            self.scene.offsets[f] = self.scene.offsets.get(f, 0.0) + extra
+            m.fields[f] = m.fields[f] + extra
+        m.fields_changed()
+        self.cycles += length - 1
+
+    def change(self, previous, increment: dict[str, np.ndarray], p: np.ndarray) -> float:
+        """The error estimate ``e`` of a block (module docstring) from the last accepted cycle's
+        ``previous = (increment, p)`` and this cycle's (p: the cycle-mean slider pressure)."""
+        old_increment, old_p = previous
+        errors = []
+        for f, d in increment.items():
+            w = self.weights[f]
+            size = float(w @ np.abs(d))
+            if size > 0:
+                errors.append(float(w @ np.abs(d - old_increment[f])) / size)
+        w = self.slider_weights
+        if float(w @ np.abs(p)) > 0:
+            errors.append(float(w @ np.abs(p - old_p)) / float(w @ np.abs(p)))
+        return max(errors, default=0.0)
+
+    def _record(self, length: int, error: float, rejected: int) -> None:
+        sc, fl = self.scene, self.master.fields
+        self.recorder.append_rows("cycle_jump", {
+            "cycle": self.cycles, "delta_N": length, "t": self.master.time,
+            "error_estimate": error if math.isfinite(error) else np.nan, "rejected": rejected,
+            "h_slider": sc.h_slider(fl), "h_base": sc.h_base(fl), "p_slider": fl["p"],
+            "p_base": fl["p_base"]})
+
+    def summary(self) -> dict:
+        """``cycle_jump`` of summary.json: cycles reached and simulated, accepted blocks, jumps
+        (blocks longer than one cycle), rejected jumps, the longest and the last block length,
+        the tolerance and the fixed length (0: adaptive)."""
+        return {"cycles_reached": self.cycles, "cycles_simulated": self.simulated,
+                "blocks": len(self.lengths), "jumps": sum(n > 1 for n in self.lengths),
+                "rejected": self.rejected, "delta_N_max": max(self.lengths, default=0),
+                "delta_N_last": self.lengths[-1] if self.lengths else 0,
+                "tolerance": self.tolerance, "fixed_jump": self.fixed}

@@ -1,0 +1,115 @@
+"""Coulomb friction with stick and slip (issue 12, components/coulomb.py): Cattaneo-Mindlin
+partial slip of a cylinder on a flat, gross slip at Q = mu P, and wear driven by the local slip."""
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from components.geometry import hertz_half_width
+from cosim.run import run_scenario
+from cosim.scenario import loads_scenario
+from cosim.scene import build_scene
+
+MU, FORCE, R, E, NU = 0.9, 18.5e3, 6e-3, 200e9, 0.3  # McColl's pair: steel on steel
+E_STAR = E / (2 * (1 - NU ** 2))
+A_HERTZ = hertz_half_width(FORCE, R, E_STAR)  # 35.9 um
+
+
+def cylinder_on_flat(amplitude: float, t_end: float, wear: bool = False) -> list[str]:
+    """Force-controlled steel cylinder (R = 6 mm) on a steel flat, Coulomb mu = 0.9, one
+    triangular stroke of ``amplitude`` from t_slide = 1 s, isothermal; mesh a/16 at level 0."""
+    keys = [f"materials.{b}.{k}={v}" for b in ("slider", "base") for k, v in (("E", E), ("nu", NU))]
+    keys += ["geometry.slider_shape=cylinder", f"geometry.cylinder_radius={R}",
+             "geometry.slider_height=6e-3", "geometry.base_length=20e-3", "geometry.base_height=10e-3",
+             "mesh.level=0", "mesh.elements_per_half_width=16", "loading.normal.control=force",
+             f"loading.normal.force={FORCE}", "loading.motion=triangular",
+             f"loading.amplitude={amplitude}", "loading.frequency=1.0", "loading.t_press=0.5",
+             "loading.t_slide=1.0", f"loading.t_end={t_end}", "coupling.dt=0.0025",
+             "coupling.dt_max=0.0025", "friction.model=coulomb", f"friction.mu={MU}",
+             "physics.thermal=false", "output.figures=false", "output.vtu=false",
+             "output.snapshots=[]"]
+    if not wear:
+        return keys + ["physics.slider_wear=false", "physics.base_wear=false"]
+    return keys + [f"wear.{b}.parameters.{k}" for b in ("slider", "base")
+                   for k in ("k_wear=1e-12", "m_mu=0", "H_fixed=1.0")]
+
+
+def stick_zone_half_width(p, tau, x):
+    """c (m) from the stick nodes' margin mu p - |tau|, which Mindlin's solution makes
+    proportional to sqrt(c^2 - x^2): the least-squares fit of margin^2 = K (c^2 - x^2)."""
+    stick = (p > 0) & (np.abs(tau) < MU * p * (1 - 1e-9))
+    if np.count_nonzero(stick) < 3:
+        return 0.0
+    margin2 = (MU * p[stick] - np.abs(tau[stick])) ** 2
+    (k_c2, k), *_ = np.linalg.lstsq(np.column_stack([np.ones(stick.sum()), -x[stick] ** 2]),
+                                    margin2, rcond=None)
+    return math.sqrt(k_c2 / k)
+
+
+@pytest.fixture(scope="module")
+def mindlin(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mindlin")
+    run_scenario(loads_scenario("", "mindlin", cylinder_on_flat(4e-6, 1.25)), out)
+    with h5py.File(out / "results.h5") as f:
+        return {k: f[v][:] for k, v in (("t", "windows/t"), ("p", "interface/slider/p"),
+                                        ("tau", "interface/slider/tau"),
+                                        ("x", "interface/slider/x"),
+                                        ("Q", "global/tangential_force"),
+                                        ("P", "global/normal_force"))}
+
+
+def test_cattaneo_mindlin_stick_zone(mindlin):
+    """Issue 12: partial slip of the cylinder: c/a = sqrt(1 - Q/(mu P)) within 3 % (measured
+    at most 0.8 % for Q/(mu P) in [0.1, 0.8], a/16 elements); the shear follows Mindlin's
+    q(x) = mu p0 [sqrt(1 - x^2/a^2) - (c/a) sqrt(1 - x^2/c^2)]: its rms error over the contact
+    is below 2.5 % of mu p0 (measured 0.6-0.8 %; the largest, 4-6 %, is at the contact edge,
+    where the Hertz pressure itself has an infinite slope)."""
+    d = mindlin
+    ratio = np.abs(d["Q"]) / (MU * d["P"])
+    checked = np.flatnonzero((d["t"] > 1.0) & (ratio >= 0.1) & (ratio <= 0.8))
+    assert checked.size >= 10
+    p0 = 2 * FORCE / (math.pi * A_HERTZ)
+    for i in checked:
+        c = stick_zone_half_width(d["p"][i], d["tau"][i], d["x"])
+        assert c / A_HERTZ == pytest.approx(math.sqrt(1 - ratio[i]), rel=0.03), ratio[i]
+        x = d["x"]
+        c_exact = A_HERTZ * math.sqrt(1 - ratio[i])
+        q = MU * p0 * (np.sqrt(np.clip(1 - x ** 2 / A_HERTZ ** 2, 0, None))
+                       - (c_exact / A_HERTZ) * np.sqrt(np.clip(1 - x ** 2 / c_exact ** 2, 0, None)))
+        inside = np.abs(x) < A_HERTZ
+        rms = np.sqrt(np.mean((np.abs(d["tau"][i]) - q)[inside] ** 2))
+        assert rms < 0.025 * MU * p0
+
+
+def test_gross_slip_beyond_mu_P(mindlin):
+    """Past Q = mu P the whole contact slips and the tangential force is mu P (to 1e-9)."""
+    d = mindlin
+    last = -1
+    loaded = d["p"][last] > 0
+    assert np.allclose(np.abs(d["tau"][last][loaded]), MU * d["p"][last][loaded], rtol=1e-9)
+    assert abs(d["Q"][last]) == pytest.approx(MU * FORCE, rel=1e-9)
+    assert d["Q"][last] < 0  # the friction on the slider opposes its motion (+x)
+
+
+def test_partial_slip_wears_only_where_it_slips(tmp_path):
+    """Fretting in partial slip (amplitude 0.5 um, Q < mu P): the local slip, not the stroke,
+    drives the wear: nothing wears in the central stick zone, the slip annulus wears, and the
+    base loses what the slider's p v gives for the same coefficient: its worn area equals the
+    slider's recession integrated with the slider's contact weights (to 1e-9; the slider's own
+    ALE audit integrates over x and differs by the slope term (a/R)^2/2 = 1.8e-5 at the edge)."""
+    summary = run_scenario(loads_scenario("", "partial", cylinder_on_flat(0.5e-6, 2.0, wear=True)),
+                           tmp_path)
+    with h5py.File(tmp_path / "results.h5") as f:
+        x, h = f["interface/slider/x"][:], f["interface/slider/h"][-1]
+        Q, P = f["global/tangential_force"][:], f["global/normal_force"][:]
+        worn_b = f["global/worn_base"][-1]
+    assert np.max(np.abs(Q) / (MU * P)) < 0.9  # never in gross slip
+    centre = np.abs(x) < 0.3 * A_HERTZ
+    assert np.all(h[centre] == 0.0) and h.max() > 0
+    assert np.argmax(h) != np.argmin(np.abs(x))
+    weights = build_scene(loads_scenario("", "partial", cylinder_on_flat(0.5e-6, 2.0))).contact_weights(
+        "slider")
+    assert worn_b == pytest.approx(weights @ h, rel=1e-9, abs=0)
+    assert summary["mass_audit_rel_error"] < 1e-10
