@@ -9,6 +9,8 @@ half-width 5 mm, base 10 mm, glass strip over ``|z| <= 2.5 mm`` (half the slider
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 
 from components.geometry import SceneGeometry
@@ -73,6 +75,14 @@ def cross_checks(v: dict, show, need) -> None:
     text)`` records an error)."""
     if v["geometry.dimension"] != 3:
         return
+    # the tribometer features of issue 12 exist in 2D only: refused here, never ignored
+    for key, allowed in (("geometry.slider_shape", "flat"),
+                         ("loading.normal.control", "displacement"),
+                         ("loading.motion", "sinusoidal"), ("friction.model", "stribeck"),
+                         ("cycle_jump.enabled", False)):
+        if key in v:
+            need(v[key] == allowed, f"{show(key)} is 2D only: the 3D half model has "
+                                    f"{key} = {json.dumps(allowed)}")
     need(v["geometry.slider_half_width"] <= v["geometry.base_half_width"],
          f"{show('geometry.slider_half_width')} must be <= {show('geometry.base_half_width')}")
     if v["physics.glass"]:
