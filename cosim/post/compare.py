@@ -35,25 +35,45 @@ def axis_unit(key: str | None) -> str:
     return f" {unit}" if unit else ""
 
 
+class RunStyles:
+    """How a batch's figures draw each run: colour by the first sweep key's value, line style by
+    label, and the legend text ``label, key = value unit``."""
+
+    def __init__(self, plt, rows: list[dict], sweep_keys: list[str]):
+        self.key = sweep_keys[0] if sweep_keys else None
+        self.labels = list(dict.fromkeys(r["label"] for r in rows))
+        self.values = list(dict.fromkeys(r.get(self.key) for r in rows))
+        self.colours = plt.cm.viridis(np.linspace(0.1, 0.85, max(len(self.values), 1)))
+        self.name = self.key.rsplit(".", 1)[-1] if self.key else ""
+        self.unit = axis_unit(self.key)
+
+    def style(self, row: dict) -> str:
+        """The line style of ``row``'s label."""
+        return STYLES[self.labels.index(row["label"]) % len(STYLES)]
+
+    def value_text(self, value) -> str:
+        """``key = value unit`` ('' without a sweep)."""
+        return f"{self.name} = {value}{self.unit}" if self.key else ""
+
+    def plot(self, ax, row: dict, t: np.ndarray, y: np.ndarray) -> None:
+        """One line of ``row`` on ``ax``: y against t, in the run's colour and style."""
+        value = row.get(self.key)
+        ax.plot(t, y, self.style(row), color=self.colours[self.values.index(value)],
+                label=row["label"] + (f", {self.value_text(value)}" if self.key else ""))
+
+
 def comparison_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> list[Path]:
     """Draw the comparison figures of the successful runs ``rows`` into ``out``."""
     plt = pyplot()
-    key = sweep_keys[0] if sweep_keys else None
-    labels = list(dict.fromkeys(r["label"] for r in rows))
-    values = list(dict.fromkeys(r.get(key) for r in rows))
-    colours = plt.cm.viridis(np.linspace(0.1, 0.85, max(len(values), 1)))
+    runs = RunStyles(plt, rows, sweep_keys)
+    key, labels, values = runs.key, runs.labels, runs.values
     hist = {r["run"]: _history(out / r["run"]) for r in rows}
-    name = key.rsplit(".", 1)[-1] if key else ""
-    unit = axis_unit(key)
     paths = []
 
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.2))
     for ax, body in zip(axes, ("slider", "base")):
         for r in rows:
-            h = hist[r["run"]]
-            ax.plot(h["t"], 1e6 * h[body], STYLES[labels.index(r["label"]) % len(STYLES)],
-                    color=colours[values.index(r.get(key))],
-                    label=f"{r['label']}" + (f", {name} = {r.get(key)}{unit}" if key else ""))
+            runs.plot(ax, r, hist[r["run"]]["t"], 1e6 * hist[r["run"]][body])
         ax.set(xlabel="time t (s)", ylabel="recession h (µm)", title=f"{body.capitalize()} midpoint wear")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
@@ -63,10 +83,9 @@ def comparison_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> li
     for ax, value in zip(axes[0], values):
         for r in (r for r in rows if r.get(key) == value):
             h = hist[r["run"]]
-            ax.plot(h["t"], 1e6 * h["base"], STYLES[labels.index(r["label"]) % len(STYLES)],
-                    label=r["label"])
+            ax.plot(h["t"], 1e6 * h["base"], runs.style(r), label=r["label"])
         ax.set(xlabel="time t (s)", ylabel="base midpoint recession (µm)",
-               title=f"{name} = {value}{unit}" if key else "")
+               title=runs.value_text(value))
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("Base midpoint wear by label")
@@ -80,7 +99,7 @@ def comparison_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> li
                              if r["label"] == label and r.get(key) == v), np.nan) for v in values]
             ax.bar(np.arange(len(values)) + (j - (len(labels) - 1) / 2) * width, heights, width,
                    label=label)
-        ax.set_xticks(np.arange(len(values)), [f"{name} = {v}{unit}" if key else "" for v in values])
+        ax.set_xticks(np.arange(len(values)), [runs.value_text(v) for v in values])
         ax.set(ylabel="final midpoint recession (µm)", title=f"{body.capitalize()}")
         ax.grid(alpha=0.3, axis="y")
         ax.legend(fontsize=8)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .compare import STYLES, axis_unit
+from .compare import RunStyles
 from .plotting import pyplot, save
 from .results_file import dataset, open_results
 
@@ -32,18 +32,11 @@ def _series(folder: Path) -> dict[str, np.ndarray]:
 def history_figures(rows: list[dict], sweep_keys: list[str], out: Path) -> list[Path]:
     """Draw the pressure and temperature histories of the successful runs ``rows`` into ``out``."""
     plt = pyplot()
-    key = sweep_keys[0] if sweep_keys else None
-    labels = list(dict.fromkeys(r["label"] for r in rows))
-    values = list(dict.fromkeys(r.get(key) for r in rows))
-    colours = plt.cm.viridis(np.linspace(0.1, 0.85, max(len(values), 1)))
-    name, unit = (key.rsplit(".", 1)[-1] if key else ""), axis_unit(key)
+    runs = RunStyles(plt, rows, sweep_keys)
     data = {r["run"]: _series(out / r["run"]) for r in rows}
 
     def line(ax, r, y, scale=1.0):
-        d = data[r["run"]]
-        ax.plot(d["t"], scale * d[y], STYLES[labels.index(r["label"]) % len(STYLES)],
-                color=colours[values.index(r.get(key))],
-                label=r["label"] + (f", {name} = {r.get(key)}{unit}" if key else ""))
+        runs.plot(ax, r, data[r["run"]]["t"], scale * data[r["run"]][y])
 
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     for r in rows:
