@@ -144,20 +144,21 @@ class WearFmuComponent:
                             call_log=call_log)
         self.supports_rollback = self.fmu.can_get_and_set_state
         self.can_serialize = self.fmu.can_serialize
-        self._resolve_variables(dict(variable_map or {}))
-        parameters = self._resolve_parameters(dict(parameters or {}))
-        self.inputs = tuple(
-            Port(f, location, (self.n,), INPUT_UNITS[f]) for f in self._in_fields
-        )
-        self.outputs = tuple(Port(f, location, (self.n,), OUTPUT_UNITS[f]) for f in OUTPUT_UNITS)
-        self._time = 0.0
-        self._hdot_from_h = "hdot" not in self._vars
-        self._hdot = np.zeros(self.n)
-        self._in_dirty = True
         try:
+            self._resolve_variables(dict(variable_map or {}))
+            parameters = self._resolve_parameters(dict(parameters or {}))
+            self.inputs = tuple(
+                Port(f, location, (self.n,), INPUT_UNITS[f]) for f in self._in_fields
+            )
+            self.outputs = tuple(Port(f, location, (self.n,), OUTPUT_UNITS[f])
+                                 for f in OUTPUT_UNITS)
+            self._time = 0.0
+            self._hdot_from_h = "hdot" not in self._vars
+            self._hdot = np.zeros(self.n)
+            self._in_dirty = True
             self._load(parameters, float(rtol), float(atol))
-        except Exception:
-            self.terminate()  # free what was instantiated before the failure
+        except BaseException:
+            self.terminate()  # free the instances and the unpacked archive
             raise
 
     # ------------------------------------------------------------ set-up

@@ -12,6 +12,9 @@ Instancing:
 - **per point**: ``instantiate(count)`` instances of a scalar FMU (FMI 2.0 or 3.0) named
   ``name[0]``, ``name[1]``, ...; every method then acts on each instance in turn.
 
+The archive is unpacked by :class:`~components.fmi.archive.UnpackedFmu` (a private folder,
+removed by :meth:`FmiModel.close`, also when loading fails; unsafe or damaged archives refused).
+
 Every C call goes through one checked call site (:meth:`FmiModel._call`): a status worse than
 Warning, or a NULL instance, raises :class:`FmuError` naming the FMU, the function with its
 arguments, the status, and the messages the FMU logged.
@@ -29,7 +32,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import shutil
 from collections import deque
 from ctypes import POINTER, byref, c_bool, c_double, c_int, c_size_t, c_uint, c_uint64, c_void_p
 from pathlib import Path
@@ -38,6 +40,7 @@ from typing import Sequence
 import numpy as np
 
 from ..contract import ComponentError
+from .archive import UnpackedFmu
 
 _DOUBLE_P = POINTER(c_double)
 LOG_ENV = "TRIBOSIM_FMI_LOG"
@@ -89,6 +92,11 @@ class FmiModel:
     ``model-exchange`` (FMI 3.0 only). role: what the FMU is, in messages (e.g. ``wear FMU``).
     call_log: a file to append every C call to (default: ``$TRIBOSIM_FMI_LOG``, if set).
 
+    The archive is unpacked at once (:class:`~components.fmi.archive.UnpackedFmu`: an unsafe or
+    damaged archive, a bad model description or no binary for this platform raise
+    :class:`~components.fmi.archive.ArchiveError`); :meth:`close` (or leaving a ``with`` block)
+    removes the folder again.
+
     Attributes from the model description: ``md`` (fmpy's ModelDescription), ``fmi3``,
     ``model_exchange``, ``guid``, ``variables`` (name -> variable), ``can_get_and_set_state``,
     ``can_serialize``.
@@ -97,23 +105,27 @@ class FmiModel:
     def __init__(self, path: str | os.PathLike, *, name: str | None = None,
                  interface: str = "auto", role: str = "FMU",
                  call_log: str | os.PathLike | None = None):
-        from fmpy import read_model_description
-
         self.path = Path(path)
         self.name = name or self.path.stem
         self.role = role
         self._messages: deque[str] = deque(maxlen=20)
         self._instances: list[c_void_p] = []
         self._names: dict[int, str] = {}  # instance address -> instance name
-        self._lib = self._unzip = self._log = None
+        self._lib = self._log = None
         self._pending: list[str] = []  # FMU messages of the current call, for the call log
         self._initialized = False
-        self.md = read_model_description(str(self.path))
-        self.fmi3 = self.md.fmiVersion.startswith("3")
-        self.guid = self.md.guid
-        self.model_exchange = self._choose_interface(interface)
-        iface = self.md.modelExchange if self.model_exchange else self.md.coSimulation
-        self._iface = iface
+        self._unzip = UnpackedFmu(self.path)
+        try:
+            self.md = self._unzip.md
+            self.fmi3 = self.md.fmiVersion.startswith("3")
+            self.guid = self.md.guid
+            self.model_exchange = self._choose_interface(interface)
+            iface = self.md.modelExchange if self.model_exchange else self.md.coSimulation
+            self._iface = iface
+            self._library = self._unzip.library(iface.modelIdentifier, self.fmi3)
+        except BaseException:
+            self._unzip.close()
+            raise
         self.can_get_and_set_state = bool(iface.canGetAndSetFMUstate)
         self.can_serialize = bool(iface.canSerializeFMUstate)
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -221,7 +233,7 @@ class FmiModel:
             self._load()
         for j in range(count):
             name = self.name if count == 1 else f"{self.name}[{j}]"
-            resource = os.path.join(self._unzip, "resources")
+            resource = str(self._unzip.root / "resources")
             if not self.fmi3:
                 inst = self._call(self._f("Instantiate"), name.encode(), 1, self.guid.encode(),
                                   Path(resource).as_uri().encode(), self._callbacks, False, False)
@@ -241,17 +253,20 @@ class FmiModel:
         """The C name of ``function`` (named alike in FMI 2.0 and 3.0) for this FMU's version."""
         return ("fmi3" if self.fmi3 else "fmi2") + function
 
-    def _load(self) -> None:
-        from fmpy import extract
+    def __enter__(self) -> "FmiModel":
+        return self
 
-        self._unzip = extract(str(self.path))
-        kwargs = dict(guid=self.guid, unzipDirectory=self._unzip,
-                      modelIdentifier=self._iface.modelIdentifier)
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def _load(self) -> None:
+        kwargs = dict(guid=self.guid, unzipDirectory=str(self._unzip.root),
+                      modelIdentifier=self._iface.modelIdentifier, libraryPath=str(self._library))
         if self.fmi3:
             from fmpy.fmi3 import (FMU3Model, FMU3Slave, fmi3IntermediateUpdateCallback,
                                    fmi3LogMessageCallback)
 
-            self._lib = (FMU3Model if self.model_exchange else FMU3Slave)(**kwargs)
+            self._lib = self._open_library(FMU3Model if self.model_exchange else FMU3Slave, kwargs)
             names = _FMI3 + (_FMI3_ME if self.model_exchange else _FMI3_CS)
             self._callbacks = fmi3LogMessageCallback(
                 lambda env, status, category, message: self._logged(status, message))
@@ -267,7 +282,7 @@ class FmiModel:
                                    fmi2CallbackLoggerTYPE)
             from fmpy.logging import addLoggerProxy
 
-            self._lib = FMU2Slave(**kwargs)
+            self._lib = self._open_library(FMU2Slave, kwargs)
             names = _FMI2_CS
             callbacks = fmi2CallbackFunctions()
             self._logger = fmi2CallbackLoggerTYPE(  # kept alive: the proxy calls it
@@ -290,6 +305,16 @@ class FmiModel:
             self._fns[name] = fn
         if self._call_log_path:
             self._log = open(self._call_log_path, "a", buffering=1)
+
+    def _open_library(self, cls, kwargs: dict):
+        """fmpy's wrapper ``cls`` on the binary; FmuError if it does not load."""
+        cwd = os.getcwd()  # fmpy changes into the binary's folder and, on failure, stays there
+        try:
+            return cls(**kwargs)
+        except Exception as exc:  # fmpy raises plain Exception
+            raise self.error(f"cannot load the binary {self._library}: {exc}") from None
+        finally:
+            os.chdir(cwd)
 
     def set_dimension(self, vr: int, n: int) -> None:
         """Set the structural parameter ``vr`` to ``n`` in Configuration Mode (FMI 3.0)."""
@@ -314,9 +339,7 @@ class FmiModel:
         if self._lib is not None:
             self._lib.freeLibrary()
             self._lib = None
-        if self._unzip:
-            shutil.rmtree(self._unzip, ignore_errors=True)
-            self._unzip = None
+        self._unzip.close()
         if self._log is not None:
             self._log.close()
             self._log = None

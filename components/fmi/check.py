@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contract import ComponentError
+from .archive import UnpackedFmu
 from ..wear_fmu import WearFmuComponent, resolve_fmu
 
 
@@ -25,13 +26,13 @@ def describe(md) -> list[str]:
 
 def check_fmu(spec: str, sizes: list[int] | None = None) -> bool:
     """Print the interface and validation problems, run a few steps; True if all is well."""
-    from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
     path = resolve_fmu(spec)
-    md = read_model_description(str(path))
-    print("\n".join(describe(md)))
-    problems = validate_fmu(str(path))
+    with UnpackedFmu(path) as unpacked:  # refuses unsafe or damaged archives
+        md = unpacked.md
+        print("\n".join(describe(md)))
+        problems = validate_fmu(str(unpacked.root))
     print(f"fmpy validation: {'no problems' if not problems else f'{len(problems)} problem(s)'}")
     for p in problems:
         print(f"  - {p}")
