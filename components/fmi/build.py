@@ -7,6 +7,11 @@ Each law in ``fmus/laws/<law>.c`` is compiled with the shared plumbing
 of its interface. The instantiation token is a UUID derived from the sources
 and compiler flags, so a stale FMU is detected and rebuilt.
 
+The archive ships the binary's sources (``sources/``: the plumbing, the law and
+``wear_law.h``) with an FMI 3.0 ``sources/buildDescription.xml`` that lists what
+an importer compiles, with the FMI headers it has, into the shared library:
+the two C files, the token as a preprocessor definition, and the math library.
+
 Built FMUs go to ``$TRIBOSIM_BUILD_DIR/fmus`` (default ``build/fmus`` in the
 repository), which git ignores.
 """
@@ -56,6 +61,33 @@ def _sources(law: str) -> list[Path]:
         )
     src = FMU_SOURCES / "src"
     return [src / "fmi3_wear.c", src / "wear_law.h", src / "describe.c", law_file]
+
+
+def _shipped_sources(law: str) -> list[Path]:
+    """The sources of the binary, shipped in the archive (not describe.c, a build tool)."""
+    return [p for p in _sources(law) if p.name != "describe.c"]
+
+
+def build_description(law: str, token: str) -> str:
+    """The FMI 3.0 ``sources/buildDescription.xml`` of ``law`` with instantiation token
+    ``token``: what compiles the shipped sources into the binary."""
+    from xml.sax.saxutils import quoteattr
+
+    files = "".join(f'      <SourceFile name="{p.name}"/>\n'
+                    for p in _shipped_sources(law) if p.suffix == ".c")
+    token_literal = quoteattr(f'"{token}"')  # the C code uses it as a string literal
+    return ('<?xml version="1.0" encoding="UTF-8"?>\n'
+            '<fmiBuildDescription fmiVersion="3.0">\n'
+            f'  <BuildConfiguration modelIdentifier="{law}">\n'
+            '    <SourceFileSet language="C11">\n'
+            f'{files}'
+            f'      <PreprocessorDefinition name="TRIBOSIM_TOKEN" value={token_literal}\n'
+            '        description="instantiation token (a C string literal)"/>\n'
+            '      <IncludeDirectory name="."/>\n'
+            '    </SourceFileSet>\n'
+            '    <Library name="m" external="true" description="the C math library"/>\n'
+            '  </BuildConfiguration>\n'
+            '</fmiBuildDescription>\n')
 
 
 def source_token(law: str) -> str:
@@ -120,8 +152,9 @@ def build_fmu(law: str, force: bool = False) -> Path:
         (tmp / "modelDescription.xml").write_text(xml)
         sources = tmp / "sources"
         sources.mkdir()
-        for path in _sources(law):
+        for path in _shipped_sources(law):
             shutil.copy(path, sources / path.name)
+        (sources / "buildDescription.xml").write_text(build_description(law, token))
         target.parent.mkdir(parents=True, exist_ok=True)
         partial = target.with_suffix(".fmu.partial")
         with zipfile.ZipFile(partial, "w", zipfile.ZIP_DEFLATED) as zf:

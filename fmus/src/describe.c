@@ -104,15 +104,18 @@ int main(int argc, char **argv)
            "    <Category name=\"logStatusWarning\" description=\"warnings: documented floors applied\"/>\n"
            "  </LogCategories>\n");
     printf("  <DefaultExperiment startTime=\"0\" stopTime=\"1\"/>\n");
+    /* min/max: the ranges fmi3_wear.c accepts (wear_law.h); inputs must also be finite */
+    char mu_min[32], t_min[32];
     printf("  <ModelVariables>\n"
            "    <Float64 name=\"time\" valueReference=\"0\" causality=\"independent\" variability=\"continuous\" unit=\"s\" description=\"simulation time\"/>\n"
-           "    <UInt64 name=\"n\" valueReference=\"1\" causality=\"structuralParameter\" variability=\"fixed\" start=\"1\" min=\"1\" description=\"number of interface points\"/>\n"
+           "    <UInt64 name=\"n\" valueReference=\"1\" causality=\"structuralParameter\" variability=\"fixed\" start=\"1\" min=\"1\" max=\"%llu\" description=\"number of interface points\"/>\n"
            "    <Float64 name=\"p\" valueReference=\"2\" causality=\"input\" unit=\"Pa\" start=\"0\" description=\"contact pressure (compression positive)\"><Dimension valueReference=\"1\"/></Float64>\n"
            "    <Float64 name=\"v\" valueReference=\"3\" causality=\"input\" unit=\"m/s\" start=\"0\" description=\"relative slip speed (sign ignored)\"><Dimension valueReference=\"1\"/></Float64>\n"
-           "    <Float64 name=\"mu\" valueReference=\"4\" causality=\"input\" unit=\"1\" start=\"0.25\" min=\"0\" description=\"friction coefficient\"><Dimension valueReference=\"1\"/></Float64>\n"
-           "    <Float64 name=\"T\" valueReference=\"5\" causality=\"input\" unit=\"K\" start=\"293.15\" min=\"0\" description=\"contact temperature\"><Dimension valueReference=\"1\"/></Float64>\n"
+           "    <Float64 name=\"mu\" valueReference=\"4\" causality=\"input\" unit=\"1\" start=\"0.25\" min=\"%s\" description=\"friction coefficient\"><Dimension valueReference=\"1\"/></Float64>\n"
+           "    <Float64 name=\"T\" valueReference=\"5\" causality=\"input\" unit=\"K\" start=\"293.15\" min=\"%s\" description=\"contact temperature\"><Dimension valueReference=\"1\"/></Float64>\n"
            "    <Float64 name=\"h\" valueReference=\"6\" causality=\"output\" variability=\"continuous\" initial=\"exact\" start=\"0\" unit=\"m\" nominal=\"1e-6\" description=\"wear recession (continuous state)\"><Dimension valueReference=\"1\"/></Float64>\n"
-           "    <Float64 name=\"hdot\" valueReference=\"7\" causality=\"output\" variability=\"continuous\" initial=\"calculated\" unit=\"m/s\" derivative=\"6\" description=\"wear recession rate\"><Dimension valueReference=\"1\"/></Float64>\n");
+           "    <Float64 name=\"hdot\" valueReference=\"7\" causality=\"output\" variability=\"continuous\" initial=\"calculated\" unit=\"m/s\" derivative=\"6\" description=\"wear recession rate\"><Dimension valueReference=\"1\"/></Float64>\n",
+           WEAR_N_MAX, exact(WEAR_MU_MIN, mu_min, sizeof mu_min), exact(WEAR_T_MIN, t_min, sizeof t_min));
     for (size_t i = 0; i < WEAR_LAW.n_parameters; i++) {
         const WearParameter *p = &WEAR_LAW.parameters[i];
         char b1[32];

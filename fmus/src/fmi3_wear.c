@@ -15,8 +15,15 @@
  *   100 + i             the law's parameters (WEAR_LAW.parameters[i])
  *
  * Errors are returned as fmi3Error with a logged message; inputs are
- * rejected when not finite, mu < 0 or T <= 0, and a failed rate leaves the
+ * rejected when not finite, mu < 0 or T <= 0 (the ranges of wear_law.h, which
+ * modelDescription.xml states as min/max), and a failed rate leaves the
  * state untouched (so fmi3SetFMUState can roll back).
+ *
+ * Modes follow the FMI 3.0 state machine: this FMU has no Event Mode in
+ * Co-Simulation (hasEventMode = false), so fmi3InstantiateCoSimulation refuses
+ * eventModeUsed = true and fmi3EnterStepMode (which leaves Event Mode) is an
+ * error; in Model Exchange fmi3EnterContinuousTimeMode is accepted in Event
+ * Mode only and fmi3EnterEventMode in Continuous-Time Mode only.
  *
  * The instantiation token is compiled in as TRIBOSIM_TOKEN by the build step.
  */
@@ -42,7 +49,6 @@ enum { F_P, F_V, F_MU, F_T, F_H, F_HDOT, N_FIELDS };
 static const char *FIELD_NAME[N_FIELDS] = {"p", "v", "mu", "T", "h", "hdot"};
 static const double FIELD_START[N_FIELDS] = {0.0, 0.0, 0.25, 293.15, 0.0, 0.0};
 
-#define N_MAX 100000000ULL
 #define MSG_LEN 512
 #define STATE_MAGIC 0x5452424f57454152ULL /* "TRBOWEAR" */
 
@@ -50,6 +56,9 @@ typedef enum {
     MODE_INSTANTIATED, MODE_CONFIGURATION, MODE_INITIALIZATION, MODE_STEP, MODE_EVENT,
     MODE_CONTINUOUS, MODE_TERMINATED
 } Mode;
+
+static const char *MODE_NAME[] = {"Instantiated", "Configuration Mode", "Initialization Mode",
+                                  "Step Mode", "Event Mode", "Continuous-Time Mode", "Terminated"};
 
 typedef struct {
     Mode mode;
@@ -157,8 +166,8 @@ static fmi3Status update_rates(Instance *inst)
 static const char *input_problem(int k, double x)
 {
     if (!isfinite(x)) return "is not finite";
-    if (k == F_MU && x < 0.0) return "is negative (friction coefficient)";
-    if (k == F_T && x <= 0.0) return "is not a positive absolute temperature (K)";
+    if (k == F_MU && x < WEAR_MU_MIN) return "is negative (friction coefficient)";
+    if (k == F_T && x < WEAR_T_MIN) return "is not a positive absolute temperature (K)";
     return NULL;
 }
 
@@ -167,9 +176,9 @@ static int inputs_ok(int k, const double *x, uint64_t n)
 {
     int ok = 1;
     if (k == F_MU)
-        for (uint64_t j = 0; j < n; j++) ok &= (x[j] >= 0.0) & (x[j] <= DBL_MAX);
+        for (uint64_t j = 0; j < n; j++) ok &= (x[j] >= WEAR_MU_MIN) & (x[j] <= DBL_MAX);
     else if (k == F_T)
-        for (uint64_t j = 0; j < n; j++) ok &= (x[j] > 0.0) & (x[j] <= DBL_MAX);
+        for (uint64_t j = 0; j < n; j++) ok &= (x[j] >= WEAR_T_MIN) & (x[j] <= DBL_MAX);
     else
         for (uint64_t j = 0; j < n; j++) ok &= fabs(x[j]) <= DBL_MAX;
     return ok;
@@ -268,11 +277,17 @@ fmi3Instance fmi3InstantiateCoSimulation(
 {
     (void)resourcePath;
     (void)visible;
-    (void)eventModeUsed;
     (void)earlyReturnAllowed;
     (void)requiredIntermediateVariables;
     (void)nRequiredIntermediateVariables;
     (void)intermediateUpdate;
+    if (eventModeUsed) {
+        if (logMessage)
+            logMessage(instanceEnvironment, fmi3Error, "logStatusError",
+                       "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU has no "
+                       "Event Mode in Co-Simulation (hasEventMode = false)");
+        return NULL;
+    }
     return instantiate(1, instanceName, instantiationToken, loggingOn, instanceEnvironment,
                        logMessage);
 }
@@ -335,6 +350,9 @@ fmi3Status fmi3EnterEventMode(fmi3Instance instance)
 {
     Instance *inst = instance;
     if (inst->is_cs) FAIL(inst, "%s: Event Mode is not supported in Co-Simulation", inst->name);
+    if (inst->s.mode != MODE_CONTINUOUS)
+        FAIL(inst, "%s: fmi3EnterEventMode called in %s (allowed in Continuous-Time Mode)",
+             inst->name, MODE_NAME[inst->s.mode]);
     inst->s.mode = MODE_EVENT;
     return fmi3OK;
 }
@@ -461,9 +479,9 @@ fmi3Status fmi3SetUInt64(fmi3Instance instance, const fmi3ValueReference valueRe
         if (inst->s.mode != MODE_CONFIGURATION)
             FAIL(inst, "%s: structural parameter n can only be set in Configuration Mode",
                  inst->name);
-        if (values[i] < 1 || values[i] > N_MAX)
+        if (values[i] < 1 || values[i] > WEAR_N_MAX)
             FAIL(inst, "%s: n = %llu is outside [1, %llu]", inst->name,
-                 (unsigned long long)values[i], N_MAX);
+                 (unsigned long long)values[i], WEAR_N_MAX);
         inst->n_pending = values[i];
     }
     return fmi3OK;
@@ -782,7 +800,8 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     uint64_t head[4];
     if (size < sizeof head) FAIL(inst, "%s: serialized state too short", inst->name);
     memcpy(head, serializedState, sizeof head);
-    if (head[0] != STATE_MAGIC || head[2] != WEAR_LAW.n_parameters || size != serialized_size(head[1]))
+    if (head[0] != STATE_MAGIC || head[2] != WEAR_LAW.n_parameters || head[3] > MODE_TERMINATED
+        || size != serialized_size(head[1]))
         FAIL(inst, "%s: serialized state is not a %s state", inst->name, WEAR_LAW.model_name);
     State *s = calloc(1, sizeof *s);
     if (!s || state_alloc(s, head[1])) {
@@ -808,8 +827,10 @@ fmi3Status fmi3EnterStepMode(fmi3Instance instance)
 {
     Instance *inst = instance;
     if (!inst->is_cs) FAIL(inst, "%s: Step Mode exists only in Co-Simulation", inst->name);
-    inst->s.mode = MODE_STEP;
-    return fmi3OK;
+    /* It leads from Event Mode into Step Mode; a Co-Simulation instance of this FMU is never in
+     * Event Mode (eventModeUsed is refused, fmi3ExitInitializationMode enters Step Mode). */
+    FAIL(inst, "%s: fmi3EnterStepMode called in %s (allowed in Event Mode, which this FMU does "
+         "not have in Co-Simulation)", inst->name, MODE_NAME[inst->s.mode]);
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
@@ -845,6 +866,9 @@ fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
 {
     Instance *inst = instance;
     if (inst->is_cs) FAIL(inst, "%s: Continuous-Time Mode exists only in Model Exchange", inst->name);
+    if (inst->s.mode != MODE_EVENT)
+        FAIL(inst, "%s: fmi3EnterContinuousTimeMode called in %s (allowed in Event Mode)",
+             inst->name, MODE_NAME[inst->s.mode]);
     inst->s.mode = MODE_CONTINUOUS;
     return fmi3OK;
 }

@@ -11,8 +11,17 @@
 #ifndef TRIBOSIM_WEAR_LAW_H
 #define TRIBOSIM_WEAR_LAW_H
 
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
+
+/* What the plumbing (fmi3_wear.c) accepts beside finite values, written by describe.c as the
+ * variables' min/max, so that modelDescription.xml states exactly the accepted ranges:
+ * mu >= WEAR_MU_MIN, T >= WEAR_T_MIN (the smallest positive double: T > 0 K),
+ * 1 <= n <= WEAR_N_MAX interface points. */
+#define WEAR_MU_MIN 0.0
+#define WEAR_T_MIN DBL_TRUE_MIN
+#define WEAR_N_MAX 100000000ULL
 
 /* One tunable constant of the law, exposed as an FMU parameter. */
 typedef struct {
