@@ -1,0 +1,219 @@
+"""FMI 3.0 conformance of our wear FMUs (issue 13, item 6), tried through the raw C functions as
+any importer would call them (fmpy's loaded binary; statuses read, not fmpy's exceptions):
+eventModeUsed refused, the mode state machine, the XML's min/max equal to what the FMU accepts,
+and the shipped sources compiled on their own from sources/buildDescription.xml."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+import zipfile
+from contextlib import contextmanager
+from ctypes import c_double, c_uint, c_uint64
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from components.fmi.archive import UnpackedFmu
+from components.fmi.build import build_fmu, shipped_laws
+from components.wear_fmu import WearFmuComponent
+
+OK, ERROR = 0, 3
+DBL_MAX = sys.float_info.max
+
+
+@pytest.fixture(scope="module")
+def built():
+    return {law: build_fmu(law) for law in shipped_laws()}
+
+
+@contextmanager
+def raw(path, interface: str = "cs"):
+    """(instance, log, unpacked archive) of one fmpy-loaded instance of the FMU at ``path``;
+    ``log`` collects (status, message) of every message the FMU logs."""
+    from fmpy.fmi3 import FMU3Model, FMU3Slave
+
+    with UnpackedFmu(path) as unpacked:
+        md = unpacked.md
+        cs = interface == "cs"
+        iface = md.coSimulation if cs else md.modelExchange
+        inst = (FMU3Slave if cs else FMU3Model)(
+            guid=md.guid, unzipDirectory=str(unpacked.root),
+            modelIdentifier=iface.modelIdentifier, instanceName="raw")
+        log = []
+
+        def logger(env, status, category, message):
+            log.append((status, message.decode()))
+
+        try:
+            inst.instantiate(logMessage=logger)
+            yield inst, log, unpacked
+        finally:
+            if inst.component:
+                inst.freeInstance()
+            inst.freeLibrary()
+
+
+def _status(inst, log, function: str, *args):
+    """Call the C function ``function`` on the instance; its status and its last message."""
+    before = len(log)
+    status = getattr(inst.dll, function)(inst.component, *args)
+    return status, log[-1][1] if len(log) > before else ""
+
+
+@pytest.mark.parametrize("law", shipped_laws())
+def test_event_mode_used_is_refused(built, law):
+    with raw(built[law]) as (_, _, unpacked):
+        assert unpacked.md.coSimulation.hasEventMode is not True
+    from fmpy.fmi3 import FMU3Slave
+
+    with UnpackedFmu(built[law]) as unpacked:
+        md = unpacked.md
+        slave = FMU3Slave(guid=md.guid, unzipDirectory=str(unpacked.root),
+                          modelIdentifier=md.coSimulation.modelIdentifier)
+        log = []
+        with pytest.raises(Exception, match="Failed to instantiate"):  # NULL instance
+            slave.instantiate(eventModeUsed=True, logMessage=lambda env, status, cat, msg:
+                              log.append((status, msg.decode())))
+        slave.freeLibrary()
+    # the refusal is logged through the callback (there is no instance to log on)
+    assert log and log[0][0] == ERROR and "eventModeUsed = true" in log[0][1], log
+
+
+# (function, expected status, words of the logged message on error), in call order
+CS_SEQUENCE = [
+    ("fmi3EnterStepMode", ERROR, "called in Instantiated"),
+    ("fmi3EnterEventMode", ERROR, "not supported in Co-Simulation"),
+    ("fmi3EnterContinuousTimeMode", ERROR, "only in Model Exchange"),
+    ("init", OK, ""),
+    ("fmi3EnterStepMode", ERROR, "called in Initialization Mode"),
+    ("fmi3ExitInitializationMode", OK, ""),  # -> Step Mode
+    ("fmi3EnterStepMode", ERROR, "called in Step Mode"),
+    ("step", OK, ""),
+]
+ME_SEQUENCE = [
+    ("fmi3EnterContinuousTimeMode", ERROR, "called in Instantiated"),
+    ("fmi3EnterEventMode", ERROR, "called in Instantiated"),
+    ("fmi3EnterStepMode", ERROR, "only in Co-Simulation"),
+    ("init", OK, ""),
+    ("fmi3EnterContinuousTimeMode", ERROR, "called in Initialization Mode"),
+    ("fmi3EnterEventMode", ERROR, "called in Initialization Mode"),
+    ("fmi3ExitInitializationMode", OK, ""),  # -> Event Mode
+    ("fmi3EnterEventMode", ERROR, "called in Event Mode"),
+    ("fmi3EnterContinuousTimeMode", OK, ""),
+    ("fmi3EnterContinuousTimeMode", ERROR, "called in Continuous-Time Mode"),
+    ("fmi3EnterEventMode", OK, ""),
+    ("fmi3EnterContinuousTimeMode", OK, ""),
+]
+
+
+@pytest.mark.parametrize("interface, sequence", [("cs", CS_SEQUENCE), ("me", ME_SEQUENCE)])
+def test_mode_changes_follow_the_fmi3_state_machine(built, interface, sequence):
+    with raw(built["archard_thermal"], interface) as (inst, log, _):
+        for function, expected, words in sequence:
+            if function == "init":
+                status, message = _status(inst, log, "fmi3EnterInitializationMode",
+                                          False, 0.0, 0.0, False, 0.0)
+            elif function == "step":
+                inst.doStep(0.0, 1e-3)  # fmpy raises on a status worse than Warning
+                status, message = OK, ""
+            else:
+                status, message = _status(inst, log, function)
+            assert status == expected, (function, status, message)
+            assert words in message, (function, message)
+
+
+def _settable(root: Path) -> list[ET.Element]:
+    """The variables of ``root/modelDescription.xml`` an importer can set."""
+    variables = ET.parse(root / "modelDescription.xml").getroot().find("ModelVariables")
+    return [v for v in variables
+            if v.get("causality") in ("input", "parameter", "structuralParameter")]
+
+
+@pytest.mark.parametrize("law", shipped_laws())
+def test_xml_ranges_are_exactly_what_the_fmu_accepts(built, law):
+    """Every value the FMU can be given is probed at its XML min and max (accepted) and at the
+    next double beyond each (refused with fmi3Error)."""
+    with raw(built[law]) as (inst, log, unpacked):
+        settable = _settable(unpacked.root)
+        assert sorted({v.tag for v in settable}) == ["Float64", "UInt64"]
+        for var in (v for v in settable if v.tag == "Float64"):
+            # absent min/max: the whole range of finite doubles
+            lo, hi = float(var.get("min", -DBL_MAX)), float(var.get("max", DBL_MAX))
+            vr = (c_uint * 1)(int(var.get("valueReference")))
+            for value, expected in ((lo, OK), (hi, OK), (math.nextafter(lo, -math.inf), ERROR),
+                                    (math.nextafter(hi, math.inf), ERROR)):
+                status, message = _status(inst, log, "fmi3SetFloat64", vr, 1,
+                                          (c_double * 1)(value), 1)
+                assert status == expected, (var.get("name"), value, status, message)
+        (n,) = [v for v in settable if v.tag == "UInt64"]
+        lo, hi = int(n.get("min")), int(n.get("max"))
+        vr = (c_uint * 1)(int(n.get("valueReference")))
+        assert _status(inst, log, "fmi3EnterConfigurationMode")[0] == OK
+        for value, expected in ((lo, OK), (hi, OK), (lo - 1, ERROR), (hi + 1, ERROR), (1, OK)):
+            status, message = _status(inst, log, "fmi3SetUInt64", vr, 1,
+                                      (c_uint64 * 1)(value), 1)
+            assert status == expected, ("n", value, status, message)
+        assert _status(inst, log, "fmi3ExitConfigurationMode")[0] == OK  # n = 1 again
+
+
+def _compile_from_build_description(root: Path, out: Path) -> Path:
+    """Compile the sources listed in ``root/sources/buildDescription.xml``, copied alone into a
+    fresh folder, with gcc and the FMI headers an importer has (fmpy's); return the library."""
+    import fmpy
+
+    src = out / "sources"
+    shutil.copytree(root / "sources", src)
+    config = ET.parse(src / "buildDescription.xml").getroot().find("BuildConfiguration")
+    lib = out / f"{config.get('modelIdentifier')}{fmpy.sharedLibraryExtension}"
+    cmd = ["gcc", "-shared", "-fPIC", "-O2", f"-I{Path(fmpy.__file__).parent / 'c-code'}"]
+    for files in config.findall("SourceFileSet"):
+        if files.get("language"):
+            cmd.append(f"-std={files.get('language').lower()}")
+        cmd += [f"-I{src / d.get('name')}" for d in files.findall("IncludeDirectory")]
+        cmd += [f"-D{d.get('name')}={d.get('value')}" if d.get("value") is not None
+                else f"-D{d.get('name')}" for d in files.findall("PreprocessorDefinition")]
+        cmd += [str(src / f.get("name")) for f in files.findall("SourceFile")]
+    cmd += ["-o", str(lib)] + [f"-l{x.get('name')}" for x in config.findall("Library")]
+    res = subprocess.run(cmd, capture_output=True, text=True)
+    assert res.returncode == 0, f"{' '.join(cmd)}\n{res.stderr}"
+    return lib
+
+
+def _recession(path) -> np.ndarray:
+    comp = WearFmuComponent(path, 3)
+    try:
+        comp.set_inputs({"p": np.array([0.0, 50e6, 80e6]), "v": np.full(3, 0.1),
+                         "mu": np.full(3, 0.25), "T": np.array([293.15, 350.0, 400.0])})
+        comp.initialize(0.0)
+        for k in range(10):
+            comp.do_step(k * 1e-3, 1e-3)
+        return comp.get_outputs()["h"]
+    finally:
+        comp.terminate()
+
+
+@pytest.mark.parametrize("law", shipped_laws())
+def test_shipped_sources_compile_on_their_own(built, law, tmp_path):
+    import fmpy
+
+    with UnpackedFmu(built[law]) as unpacked:
+        # fmpy read sources/buildDescription.xml and validated it against the FMI 3.0 schema
+        assert [c.modelIdentifier for c in unpacked.md.buildConfigurations] == [law]
+        lib = _compile_from_build_description(unpacked.root, tmp_path / "build")
+        tree = tmp_path / "fmu"
+        shutil.copytree(unpacked.root, tree)
+    shipped = tree / "binaries" / fmpy.platform_tuple / lib.name
+    assert shipped.is_file()
+    shutil.copy(lib, shipped)  # the FMU now runs on the binary compiled from its sources
+    rebuilt = tmp_path / f"{law}_from_sources.fmu"
+    with zipfile.ZipFile(rebuilt, "w", zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(p for p in tree.rglob("*") if p.is_file()):
+            zf.write(path, path.relative_to(tree).as_posix())
+    h, h_ref = _recession(rebuilt), _recession(built[law])
+    assert h[1] > 0
+    np.testing.assert_allclose(h, h_ref, rtol=1e-12, atol=0)
