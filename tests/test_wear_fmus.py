@@ -13,6 +13,7 @@ from ctypes import c_double, c_uint
 import numpy as np
 import pytest
 
+from components.fmi.archive import UnpackedFmu
 from components.fmi.build import build_fmu, shipped_laws
 from components.wear_fmu import FmuError, WearFmuComponent
 
@@ -167,13 +168,15 @@ def test_nan_input_raises_naming_fmu_variable_and_index():
 
 
 def _raw_slave(path):
-    """An fmpy FMU3Slave of a built FMU with a log that collects messages."""
-    from fmpy import extract, read_model_description
+    """An fmpy FMU3Slave of a built FMU with a log that collects messages (the unpacked archive
+    lives, and is removed, with the slave)."""
     from fmpy.fmi3 import FMU3Slave
 
-    md = read_model_description(str(path))
-    slave = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(path)),
+    unpacked = UnpackedFmu(path)
+    md = unpacked.md
+    slave = FMU3Slave(guid=md.guid, unzipDirectory=str(unpacked.root),
                       modelIdentifier=md.coSimulation.modelIdentifier, instanceName="raw")
+    slave.unpacked = unpacked
     log = []
     slave.instantiate(logMessage=lambda env, status, cat, msg: log.append((status, msg.decode())))
     return slave, log
