@@ -8,7 +8,10 @@ temporary folder (``tempfile.tempdir``) that must be empty afterwards.
 
 from __future__ import annotations
 
+import os
 import stat
+import subprocess
+import sys
 import tempfile
 import zipfile
 from pathlib import Path
@@ -178,3 +181,18 @@ def test_cli_refuses_faulty_archive(command, fault, good, bombs, private_tmp, tm
     assert "Traceback" not in err
     assert "wear.base" in err and str(bad) in err, err
     assert not (tmp_path / "out" / "results.h5").exists()
+
+
+@pytest.mark.parametrize("ending", ["exit", "exception"])
+def test_unpacked_folder_is_removed_at_interpreter_exit(good, tmp_path, ending):
+    """Never closed: the folder goes when the interpreter ends, normally or on an exception."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    code = (f"from components.fmi.archive import UnpackedFmu\n"
+            f"u = UnpackedFmu({str(good['fmi3'])!r})\n"
+            f"assert u.root.is_dir()\n"
+            + ("raise SystemExit(0)\n" if ending == "exit" else "raise RuntimeError('boom')\n"))
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "TMPDIR": str(tmp)}, cwd=Path(__file__).parents[1])
+    assert res.returncode == (0 if ending == "exit" else 1), res.stderr
+    assert list(tmp.iterdir()) == []
