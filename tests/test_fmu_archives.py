@@ -126,18 +126,35 @@ def bombs(tmp_path_factory):
             "lying": _bomb(folder / "lying.fmu", declared=1000)}
 
 
-def test_zip_bomb_is_refused_before_writing(bombs, private_tmp):
+@pytest.fixture
+def written(monkeypatch):
+    """The bytes on disk in each unpacked folder when it is removed (a list, one per folder)."""
+    import shutil
+
+    sizes, rmtree = [], shutil.rmtree
+
+    def measuring_rmtree(path, *args, **kwargs):
+        sizes.append(sum(f.stat().st_size for f in Path(path).rglob("*") if f.is_file()))
+        rmtree(path, *args, **kwargs)
+
+    monkeypatch.setattr(shutil, "rmtree", measuring_rmtree)
+    return sizes
+
+
+def test_zip_bomb_is_refused_before_writing(bombs, private_tmp, written):
     assert bombs["honest"].stat().st_size < 2 * 2**20  # a small file ...
     with pytest.raises(ArchiveError, match=r"536870912 bytes uncompressed, more than the limit"):
         UnpackedFmu(bombs["honest"])  # ... refused on its central directory
+    assert written == [0]
 
 
-def test_zip_bomb_with_lying_header_is_cut_at_the_declared_size(bombs, private_tmp):
+def test_zip_bomb_with_lying_header_is_cut_at_the_declared_size(bombs, private_tmp, written):
     with pytest.raises(ArchiveError, match=r"'resources/zeros.bin' cannot be unpacked \(Bad CRC"):
         UnpackedFmu(bombs["lying"])
+    assert written[0] <= 1000  # at most what the header declares (measured: 0), not 512 MiB
 
 
-def test_size_limits_are_checked_on_the_bytes_unpacked(good, private_tmp):
+def test_entry_and_size_limits(good, private_tmp):
     with pytest.raises(ArchiveError, match="entries, more than the limit of 3"):
         UnpackedFmu(good["fmi3"], max_entries=3)
     size = sum(i.file_size for i in zipfile.ZipFile(good["fmi3"]).infolist())

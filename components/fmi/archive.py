@@ -153,6 +153,8 @@ def _extract(path: Path, root: Path, max_bytes: int, max_entries: int) -> None:
                         if total > max_bytes:
                             raise refuse(f"more than {max_bytes} bytes decompressed (the limit)")
                         dst.write(chunk)
+            except ArchiveError:
+                raise  # the limit above (ComponentError is a RuntimeError)
             except _READ_ERRORS as exc:
                 raise refuse(f"entry {info.filename!r} cannot be unpacked ({exc})") from None
 
