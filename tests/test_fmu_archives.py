@@ -85,6 +85,18 @@ def _truncated(src: Path, dst: Path) -> Path:
     return dst
 
 
+def _corrupt(src: Path, dst: Path) -> Path:
+    """Bytes flipped in the compressed data of the first entry (the central directory intact)."""
+    data = bytearray(src.read_bytes())
+    with zipfile.ZipFile(src) as zf:
+        first = zf.infolist()[0]
+    start = first.header_offset + 30 + len(first.filename) + len(first.extra) + 16
+    assert start + 64 < start - 16 + first.compress_size
+    data[start:start + 64] = bytes(b ^ 0xFF for b in data[start:start + 64])
+    dst.write_bytes(bytes(data))
+    return dst
+
+
 # name -> (builder(good archive, destination), the words the error must contain)
 FAULTS = {
     "absolute": (lambda src, dst: _rebuild(src, dst, extra=[(_entry("/tmp/evil.txt"), b"x")]),
@@ -95,6 +107,7 @@ FAULTS = {
         src, dst, extra=[(_entry("resources/link", stat.S_IFLNK | 0o777), b"/etc/passwd")]),
         ["'resources/link'", "symbolic link"]),
     "truncated": (_truncated, ["not a readable ZIP archive"]),
+    "corrupt": (_corrupt, ["cannot be unpacked"]),
     "bad_xml": (lambda src, dst: _rebuild(
         src, dst, replace={"modelDescription.xml": b"<fmiModelDescription fmiVersion="}),
         ["modelDescription.xml cannot be read"]),
