@@ -226,3 +226,18 @@ def test_unpacked_folder_is_removed_at_interpreter_exit(good, tmp_path, ending):
                          env={**os.environ, "TMPDIR": str(tmp)}, cwd=Path(__file__).parents[1])
     assert res.returncode == (0 if ending == "exit" else 1), res.stderr
     assert list(tmp.iterdir()) == []
+
+
+@pytest.mark.parametrize("version", ["fmi3", "fmi2"])
+def test_binary_that_does_not_load_is_an_error_naming_it(version, good, private_tmp, tmp_path):
+    def garbage(name):
+        return b"not an ELF file" if name.startswith("binaries/") else None
+
+    with zipfile.ZipFile(good[version]) as zf:
+        replace = {n: garbage(n) for n in zf.namelist() if garbage(n)}
+    bad = _rebuild(good[version], tmp_path / "garbage.fmu", replace=replace)
+    cwd = os.getcwd()
+    with pytest.raises(FmuError, match=r"cannot load the binary .*binaries/") as info:
+        WearFmuComponent(bad, 1, variable_map=VARIABLE_MAP if version == "fmi2" else None)
+    assert os.getcwd() == cwd  # fmpy changes into the binary's folder; we come back
+    assert list(private_tmp.iterdir()) == [], info.value
