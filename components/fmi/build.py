@@ -91,10 +91,12 @@ def build_description(law: str, token: str) -> str:
 
 
 def source_token(law: str) -> str:
-    """Instantiation token of ``law``: a UUID over its sources and flags."""
+    """Instantiation token of ``law``: a UUID over its sources, flags and build description
+    (so that a change to any of them rebuilds the FMU)."""
     digest = hashlib.sha256(" ".join(CFLAGS).encode())
     for path in _sources(law):
         digest.update(path.name.encode() + b"\0" + path.read_bytes())
+    digest.update(build_description(law, "").encode())
     return "{" + str(uuid.UUID(bytes=digest.digest()[:16], version=5)) + "}"
 
 
