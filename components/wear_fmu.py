@@ -24,6 +24,14 @@ the step.
 mapped to ``""`` is declared absent (allowed for ``v``, ``mu``, ``T``,
 ``hdot``).
 
+Units (:mod:`components.fmi.units`): each mapped variable's declared unit is
+checked against its field's SI unit. A unit the model description defines by
+a BaseUnit of the same dimension (MPa, mm/s, degC, um) is converted on every
+transfer, vectorised: inputs ``(x - offset) / factor``, outputs
+``factor * x + offset``; a variable with no unit is taken as SI; other units
+are refused naming the variable, its unit and the field. Parameters are set
+as given, in the FMU's own units.
+
 An FMU without ``canGetAndSetFMUState`` has ``supports_rollback = False``: it
 runs, but cannot save its state (the master runs it with explicit coupling).
 With ``canSerializeFMUState``, a saved state can be turned into bytes and back
@@ -43,6 +51,7 @@ import numpy as np
 from .contract import Port, copy_arrays
 from .fmi.adapter import CvodeStepper, FmiModel, FmuError
 from .fmi.build import build_fmu, shipped_laws
+from .fmi.units import Conversion, UnitError, si_conversion
 from .keys import Key
 from .registry import register
 from .roles import BuildContext, WearSite
@@ -192,6 +201,7 @@ class WearFmuComponent:
             if var.type not in ("Float64", "Real"):
                 raise self.fmu.error(f"variable {var_name!r} is {var.type}; expected Float64/Real")
             self._vars[field] = var
+        self.units = {f: self._conversion(f, v) for f, v in self._vars.items()}
         dims = {f: tuple(getattr(v, "dimensions", None) or ()) for f, v in self._vars.items()}
         self.array = any(dims.values())
         if self.array:
@@ -209,6 +219,27 @@ class WearFmuComponent:
         self._in_fields = [f for f in INPUT_UNITS if f in self._vars]
         self._field_index = {f: i for i, f in enumerate(self._in_fields)}
         self._out_index = {f: i for i, f in enumerate(f for f in OUTPUT_UNITS if f in self._vars)}
+
+    def _conversion(self, field: str, var) -> Conversion:
+        """The unit conversion of ``field``'s variable; refuses units of another dimension."""
+        try:
+            return si_conversion(self.fmu.md, var, _si(field), f"field {field}")
+        except UnitError as exc:
+            raise self.fmu.error(str(exc)) from None
+
+    def describe(self) -> str:
+        """The FMU file, its model name, FMI version, interface and instancing, in one line."""
+        md = self.fmu.md
+        iface = "model-exchange" if self.fmu.model_exchange else "co-simulation"
+        return (f"{self.path} (model {md.modelName!r}, FMI {md.fmiVersion}, {iface}, "
+                f"{'array' if self.array else 'one instance per point'})")
+
+    def unit_notes(self, every: bool = False) -> list[str]:
+        """``field -> 'variable': unit`` for each mapped field whose unit is converted or not
+        declared (``every``: for each mapped field)."""
+        return [f"{f} -> {v.name!r}: {self.units[f].describe(_si(f))}"
+                for f, v in self._vars.items()
+                if every or self.units[f].unit is None or not self.units[f].identity]
 
     def _resolve_parameters(self, params: dict[str, float]) -> dict[int, float]:
         """Value reference -> value of each parameter to set."""
@@ -280,7 +311,7 @@ class WearFmuComponent:
             if np.size(value) != self.n:
                 raise self.fmu.error(
                     f"input {field!r} has {np.size(value)} values; expected {self.n}")
-            buf[:, i, :] = np.reshape(value, self._shape)
+            self.units[field].to_fmu(np.reshape(value, self._shape), buf[:, i, :])
         self._in_dirty = True
         if not np.isfinite(buf).all():
             self._raise_non_finite()
@@ -403,4 +434,11 @@ class WearFmuComponent:
             self._in_dirty = False
 
     def _field_out(self, field: str) -> np.ndarray:
-        return self._outputs.values[:, self._out_index[field], :].reshape(self.n)
+        """Output ``field`` in SI units (a view of the buffer when no conversion applies)."""
+        raw = self._outputs.values[:, self._out_index[field], :].reshape(self.n)
+        return self.units[field].to_si(raw)
+
+
+def _si(field: str) -> str:
+    """The SI unit of a field."""
+    return INPUT_UNITS.get(field) or OUTPUT_UNITS[field]

@@ -25,7 +25,15 @@ def _fmu_build(args) -> int:
 def _fmu_check(args) -> int:
     from components.fmi.check import check_fmu
 
-    return 0 if check_fmu(args.path, sizes=args.n) else 1
+    return 0 if check_fmu(args.path, sizes=args.n, variable_map=dict(args.map)) else 1
+
+
+def _map_entry(text: str) -> tuple[str, str]:
+    """``FIELD=VARIABLE`` of ``fmu check --map``."""
+    field, sep, variable = text.partition("=")
+    if not sep or not field.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected FIELD=VARIABLE, e.g. p=pressure")
+    return field.strip(), variable.strip()
 
 
 def _fmu_demo(args) -> int:
@@ -203,6 +211,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("path", help="an .fmu file, or the name of a shipped law")
     c.add_argument("--n", type=int, nargs="+", default=None, metavar="N",
                    help="interface sizes to run (default: 1 7 5000 for array FMUs, 1 otherwise)")
+    c.add_argument("--map", action="append", default=[], type=_map_entry,
+                   metavar="FIELD=VARIABLE",
+                   help="map our field (p, v, mu, T, h, hdot) to the FMU's variable, as "
+                        "wear.<body>.variable_map does in a scenario; FIELD= declares it absent "
+                        "(repeatable)")
     c.set_defaults(func=_fmu_check)
 
     d = fsub.add_parser("demo", help="run every shipped law on prescribed paper kinematics")

@@ -6,10 +6,16 @@ the same GUID). The FMU has one interface point with scalar variables named
 unlike our fields (``contact_pressure``, ``slip_velocity``, ``friction``,
 ``temperature`` -> ``wear_depth``, ``wear_rate``), so a component needs a
 variable map to drive it.
+
+Variants for the unit checks: ``engineering_units=True`` compiles the binary
+with ``-DENGINEERING_UNITS`` (its interface in MPa, mm/s, degC, um, um/s) and
+declares those units in the XML (:data:`ENGINEERING_UNITS`); ``units=``
+declares other units in the XML only, for the refusals.
 """
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import zipfile
@@ -26,15 +32,33 @@ VARIABLE_MAP = {"p": "contact_pressure", "v": "slip_velocity", "mu": "friction",
                 "T": "temperature", "h": "wear_depth", "hdot": "wear_rate"}
 
 
+#: The interface of the -DENGINEERING_UNITS build: variable -> (unit, its BaseUnit attributes).
+ENGINEERING_UNITS = {
+    "contact_pressure": ("MPa", 'kg="1" m="-1" s="-2" factor="1e6"'),
+    "slip_velocity": ("mm/s", 'm="1" s="-1" factor="0.001"'),
+    "temperature": ("degC", 'K="1" offset="273.15"'),
+    "wear_depth": ("um", 'm="1" factor="1e-6"'),
+    "wear_rate": ("um/s", 'm="1" s="-1" factor="1e-6"'),
+    "friction": (None, None),  # no unit declared: taken as SI
+}
+
+
 class PointFmuBuildError(RuntimeError):
     """The test FMU could not be compiled or packed."""
 
 
-def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
+def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True,
+                    engineering_units: bool = False,
+                    units: dict[str, tuple[str | None, str | None]] | None = None,
+                    name: str | None = None) -> Path:
     """Compile and pack ``point_archard.fmu`` in ``tmp_dir``; return its path.
 
     ``state_access=False`` packs ``point_archard_no_state.fmu`` instead, whose model description
     declares ``canGetAndSetFMUstate="false"`` (the binary keeps the functions).
+    ``engineering_units=True`` packs ``point_archard_engineering.fmu``: the binary's interface
+    and the XML in :data:`ENGINEERING_UNITS`. ``units`` = {variable: (unit or None for none, BaseUnit
+    attributes or None to leave the unit undefined)} declares more units in the XML only. ``name``: the
+    file's stem instead.
     """
     import fmpy
 
@@ -45,10 +69,11 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
     # FMI 2.0 names the binary folder by fmpy.platform ("linux64"), not the
     # FMI 3.0 platform tuple ("x86_64-linux").
     lib_rel = f"binaries/{fmpy.platform}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
-    lib = tmp_dir / "point_archard_build" / lib_rel
+    lib = tmp_dir / f"point_archard_build{'_engineering' if engineering_units else ''}" / lib_rel
     lib.parent.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"
-    cmd = [cc, *CFLAGS, f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
+    defines = ["-DENGINEERING_UNITS"] if engineering_units else []
+    cmd = [cc, *CFLAGS, *defines, f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise PointFmuBuildError(
@@ -60,9 +85,35 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
         declared = 'canGetAndSetFMUstate="true"'
         assert xml.count(declared) == 1, f"{MODEL_DESCRIPTION} does not declare {declared} once"
         xml = xml.replace(declared, 'canGetAndSetFMUstate="false"')
-    fmu = tmp_dir / f"{MODEL_IDENTIFIER}{'' if state_access else '_no_state'}.fmu"
+    declared = {**(ENGINEERING_UNITS if engineering_units else {}), **(units or {})}
+    if declared:
+        xml = _declare_units(xml, declared)
+    stem = name or (MODEL_IDENTIFIER + ("" if state_access else "_no_state")
+                    + ("_engineering" if engineering_units else ""))
+    fmu = tmp_dir / f"{stem}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("modelDescription.xml", xml)
         zf.write(lib, lib_rel)
         zf.write(SOURCE, f"sources/{SOURCE.name}")
     return fmu
+
+
+def _declare_units(xml: str, units: dict[str, tuple[str | None, str | None]]) -> str:
+    """The XML with each variable's ``unit`` replaced, its ``start`` and ``min`` converted by the
+    new unit's factor and offset, and the units with attributes added to UnitDefinitions."""
+    for var, (unit, base) in units.items():
+        attrs = dict(re.findall(r'(\w+)="([^"]*)"', base or ""))
+        factor, offset = float(attrs.get("factor", 1.0)), float(attrs.get("offset", 0.0))
+        pattern = re.compile(rf'(name="{re.escape(var)}".*?<Real )([^>]*?)(/>)', re.S)
+        match = pattern.search(xml)
+        if match is None:
+            raise PointFmuBuildError(f"{MODEL_DESCRIPTION}: no variable {var!r}")
+        real = re.sub(r'unit="[^"]*" ?', f'unit="{unit}" ' if unit else "", match.group(2))
+        for attr in ("start", "min"):
+            real = re.sub(rf'{attr}="([^"]+)"',
+                          lambda m: f'{attr}="{(float(m.group(1)) - offset) / factor!r}"', real)
+        xml = xml[:match.start(2)] + real + xml[match.end(2):]
+        if unit and base is not None and f'<Unit name="{unit}">' not in xml:
+            xml = xml.replace("</UnitDefinitions>",
+                              f'  <Unit name="{unit}"><BaseUnit {base}/></Unit>\n  </UnitDefinitions>')
+    return xml

@@ -1,4 +1,9 @@
-"""``tribosim fmu check``: an FMU's interface, fmpy's validation, and a short run."""
+"""``tribosim fmu check``: an FMU's interface, fmpy's validation, its variable map, a short run.
+
+The variable map (``--map FIELD=VARIABLE``, as ``wear.<body>.variable_map`` in a scenario) is
+resolved as a run would resolve it: every field's variable exists, has the right causality and
+type, and a unit of the field's dimension (converted when not SI); then the FMU runs through it.
+"""
 
 from __future__ import annotations
 
@@ -12,19 +17,22 @@ def describe(md) -> list[str]:
     """Lines describing the variables of a model description."""
     kinds = [k for k, v in (("Co-Simulation", md.coSimulation),
                             ("Model Exchange", md.modelExchange)) if v]
+    w = max([12, *(len(v.name) for v in md.modelVariables)])
     lines = [f"{md.modelName}: FMI {md.fmiVersion}, {', '.join(kinds)}",
              f"  {md.description or ''}".rstrip(),
-             f"  {'variable':<12} {'causality':<20} {'type':<8} {'unit':<6} {'dims':<6} start"]
+             f"  {'variable':<{w}} {'causality':<20} {'type':<8} {'unit':<6} {'dims':<6} start"]
     for v in md.modelVariables:
         dims = ",".join(d.variable.name if d.variable is not None else str(d.start)
                         for d in (getattr(v, "dimensions", None) or []))
-        lines.append(f"  {v.name:<12} {v.causality:<20} {v.type:<8} {v.unit or '':<6} "
+        lines.append(f"  {v.name:<{w}} {v.causality:<20} {v.type:<8} {v.unit or '':<6} "
                      f"{dims:<6} {v.start if v.start is not None else ''}")
     return lines
 
 
-def check_fmu(spec: str, sizes: list[int] | None = None) -> bool:
-    """Print the interface and validation problems, run a few steps; True if all is well."""
+def check_fmu(spec: str, sizes: list[int] | None = None,
+              variable_map: dict[str, str] | None = None) -> bool:
+    """Print the interface and validation problems, resolve ``variable_map`` (our field ->
+    the FMU's variable, as in a scenario) and run a few steps through it; True if all is well."""
     from fmpy import read_model_description
     from fmpy.validation import validate_fmu
 
@@ -38,10 +46,20 @@ def check_fmu(spec: str, sizes: list[int] | None = None) -> bool:
     ok = not problems
     interfaces = [i for i, x in (("co-simulation", md.coSimulation),
                                  ("model-exchange", md.modelExchange)) if x]
+    vmap = dict(variable_map or {})
     for iface in interfaces:
-        for n in sizes or _default_sizes(path, iface):
+        try:
+            probe = WearFmuComponent(path, 1, interface=iface, variable_map=vmap)
+        except ComponentError as exc:
+            print(f"map {iface:<14} FAILED: {exc}")
+            ok = False
+            continue
+        array = probe.array
+        print(f"map {iface:<14} ok:" + "".join(f"\n  {line}" for line in probe.unit_notes(True)))
+        probe.terminate()
+        for n in sizes or ([1, 7, 5000] if array else [1]):
             try:
-                h = _smoke_run(path, n, iface)
+                h = _smoke_run(path, n, iface, vmap)
                 print(f"run {iface:<14} n = {n:<6} ok: h after 10 steps in "
                       f"[{h.min():.4g}, {h.max():.4g}] m")
             except ComponentError as exc:
@@ -50,16 +68,9 @@ def check_fmu(spec: str, sizes: list[int] | None = None) -> bool:
     return ok
 
 
-def _default_sizes(path, iface) -> list[int]:
-    comp = WearFmuComponent(path, 1, interface=iface)
-    array = comp.array
-    comp.terminate()
-    return [1, 7, 5000] if array else [1]
-
-
-def _smoke_run(path, n: int, iface: str) -> np.ndarray:
-    """Ten steps of 1 ms at 50 MPa, 0.1 m/s, mu 0.25, 293.15 K."""
-    comp = WearFmuComponent(path, n, interface=iface)
+def _smoke_run(path, n: int, iface: str, vmap: dict[str, str]) -> np.ndarray:
+    """Ten steps of 1 ms at 50 MPa, 0.1 m/s, mu 0.25, 293.15 K (h in m)."""
+    comp = WearFmuComponent(path, n, interface=iface, variable_map=vmap)
     try:
         comp.set_inputs({"p": np.full(n, 50e6), "v": np.full(n, 0.1), "mu": np.full(n, 0.25),
                          "T": np.full(n, 293.15)})

@@ -11,6 +11,10 @@
  * Value references (see point_archard_fmi2.xml, which shares GUID):
  *   0 contact_pressure (Pa)  1 slip_velocity (m/s)  2 friction (1)  3 temperature (K)
  *   4 wear_depth (m)         5 wear_rate (m/s)      6..15 the parameters
+ *
+ * Compiled with -DENGINEERING_UNITS (tests/fmi2_point.py, engineering_units=True) the
+ * interface is in MPa, mm/s, degC, um and um/s instead, as that build's modelDescription.xml
+ * declares (value_SI = FACTOR * value + OFFSET); the state and the parameters stay SI.
  */
 #include <math.h>
 #include <stdarg.h>
@@ -28,6 +32,17 @@ static const char *const NAME[NVR] = {
     "k_wear", "m_mu", "alpha", "beta", "gamma", "Y_c", "Y_m", "T_c", "dT0", "n_hard"};
 static const double START[NVR] = {0.0, 0.0, 0.25, 293.15, 0.0, 0.0,
                                   0.05, 4.5, 1.0, 1.0, 1.0, 146.0e6, 132.0e6, 457.0, 30.5, 0.05};
+
+#ifdef ENGINEERING_UNITS
+static const double FACTOR[NVR] = {1e6, 1e-3, 1.0, 1.0, 1e-6, 1e-6,
+                                   1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0};
+static const double OFFSET[NVR] = {[T] = 273.15};
+#define TO_SI(r, x) (FACTOR[r] * (x) + OFFSET[r])
+#define FROM_SI(r, x) (((x) - OFFSET[r]) / FACTOR[r])
+#else
+#define TO_SI(r, x) (x)
+#define FROM_SI(r, x) (x)
+#endif
 
 typedef enum { INSTANTIATED, INITIALIZATION, STEPPING, TERMINATED } Phase;
 
@@ -171,7 +186,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         if (vr[i] >= NVR) FAIL(c, "%s: fmi2GetReal: unknown value reference %u", c->name, vr[i]);
         if (vr[i] == HDOT && c->d.phase != INSTANTIATED && update_rate(c) != fmi2OK)
             return fmi2Error;
-        value[i] = c->d.x[vr[i]];
+        value[i] = FROM_SI(vr[i], c->d.x[vr[i]]);
     }
     return fmi2OK;
 }
@@ -187,14 +202,15 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
         int ok = r < H || ((ph == INSTANTIATED || ph == INITIALIZATION) && r != HDOT);
         if (!ok || ph == TERMINATED)
             FAIL(c, "%s: fmi2SetReal: %s cannot be set now", c->name, NAME[r]);
-        if (!isfinite(value[i]))
+        double si = TO_SI(r, value[i]);
+        if (!isfinite(si))
             FAIL(c, "%s: fmi2SetReal: %s = %g is not finite", c->name, NAME[r], value[i]);
-        if (r == MU && value[i] < 0.0)
+        if (r == MU && si < 0.0)
             FAIL(c, "%s: fmi2SetReal: %s = %g is negative", c->name, NAME[r], value[i]);
-        if (r == T && value[i] <= 0.0)
-            FAIL(c, "%s: fmi2SetReal: %s = %g K is not positive", c->name, NAME[r], value[i]);
+        if (r == T && si <= 0.0)
+            FAIL(c, "%s: fmi2SetReal: %s = %g K is not positive", c->name, NAME[r], si);
     }
-    for (size_t i = 0; i < nvr; i++) c->d.x[vr[i]] = value[i];
+    for (size_t i = 0; i < nvr; i++) c->d.x[vr[i]] = TO_SI(vr[i], value[i]);
     if (nvr) c->d.rate_valid = 0;
     return fmi2OK;
 }
