@@ -198,6 +198,11 @@ class WearFmuComponent:
                     f"variable {var_name!r} (field {field!r}) has causality "
                     f"{var.causality!r}; expected {want!r}"
                 )
+            if var.variability not in ("continuous", "discrete"):
+                raise self.fmu.error(
+                    f"variable {var_name!r} (field {field!r}) has variability "
+                    f"{var.variability!r}; expected 'continuous' or 'discrete' (a value that "
+                    "changes during the run)")
             if var.type not in ("Float64", "Real"):
                 raise self.fmu.error(f"variable {var_name!r} is {var.type}; expected Float64/Real")
             self._vars[field] = var
@@ -228,16 +233,17 @@ class WearFmuComponent:
             raise self.fmu.error(str(exc)) from None
 
     def describe(self) -> str:
-        """The FMU file, its model name, FMI version, interface and instancing, in one line."""
+        """The law (model name), FMI version, interface, instancing and FMU file, in one line."""
         md = self.fmu.md
         iface = "model-exchange" if self.fmu.model_exchange else "co-simulation"
-        return (f"{self.path} (model {md.modelName!r}, FMI {md.fmiVersion}, {iface}, "
-                f"{'array' if self.array else 'one instance per point'})")
+        return (f"law {md.modelName!r} (FMI {md.fmiVersion} {iface}, "
+                f"{'array' if self.array else 'one instance per point'}) from {self.path}")
 
-    def unit_notes(self, every: bool = False) -> list[str]:
-        """``field -> 'variable': unit`` for each mapped field whose unit is converted or not
-        declared (``every``: for each mapped field)."""
-        return [f"{f} -> {v.name!r}: {self.units[f].describe(_si(f))}"
+    def mapping(self, every: bool = False) -> list[str]:
+        """``field -> 'variable' (causality, variability): unit`` for each mapped field whose
+        unit is converted or not declared (``every``: for each mapped field)."""
+        return [f"{f} -> {v.name!r} ({v.causality}, {v.variability}): "
+                f"{self.units[f].describe(_si(f))}"
                 for f, v in self._vars.items()
                 if every or self.units[f].unit is None or not self.units[f].identity]
 

@@ -25,15 +25,40 @@ def _fmu_build(args) -> int:
 def _fmu_check(args) -> int:
     from components.fmi.check import check_fmu
 
-    return 0 if check_fmu(args.path, sizes=args.n, variable_map=dict(args.map)) else 1
+    vmap = read_variable_map(args.map) if args.map is not None else {}
+    return 0 if check_fmu(args.path, sizes=args.n, variable_map=vmap) else 1
 
 
-def _map_entry(text: str) -> tuple[str, str]:
-    """``FIELD=VARIABLE`` of ``fmu check --map``."""
-    field, sep, variable = text.partition("=")
-    if not sep or not field.strip():
-        raise argparse.ArgumentTypeError(f"{text!r}: expected FIELD=VARIABLE, e.g. p=pressure")
-    return field.strip(), variable.strip()
+def read_variable_map(text: str) -> dict[str, str]:
+    """The variable map of ``fmu check --map``: inline TOML (``{ p = "pressure", h = "wear" }``,
+    braces optional) when ``text`` holds ``=``, else a TOML file holding ``variable_map = {...}``,
+    a scenario with one ``[wear.<body>]`` variable map, or the fields at its top level."""
+    from cosim.scenario import ScenarioError, parse_toml, read_text
+
+    if "=" in text:
+        source = f"--map {text!r}"
+        inline = text.strip() if text.strip().startswith("{") else f"{{ {text} }}"
+        tree = parse_toml(f"variable_map = {inline}", source)
+    else:
+        source = text
+        tree = parse_toml(read_text(text, "variable map file"), source)
+        wear = tree.get("wear") if isinstance(tree.get("wear"), dict) else {}
+        maps = {k: t["variable_map"] for k, t in wear.items()
+                if isinstance(t, dict) and "variable_map" in t}
+        if len(maps) > 1:
+            raise ScenarioError(f"{source}: variable maps for {sorted(maps)}; give a file "
+                                "with one (variable_map = {...})")
+        if maps:
+            tree = {"variable_map": maps.popitem()[1]}
+    vmap = tree.get("variable_map", tree)
+    if not isinstance(vmap, dict) or not vmap:
+        raise ScenarioError(f"{source}: expected a variable map FIELD = \"VARIABLE\", e.g. "
+                            '{ p = "contact_pressure", h = "wear_depth" }')
+    for field, name in vmap.items():
+        if not isinstance(name, str):
+            raise ScenarioError(f"{source}: variable_map.{field} = {name!r}; expected the "
+                                "FMU's variable name as a string ('' declares it absent)")
+    return vmap
 
 
 def _fmu_demo(args) -> int:
@@ -59,7 +84,10 @@ def _run(args) -> int:
     from cosim.validate import check_wear_fmus
 
     scenario = load_scenario(args.scenario, args.set)
-    check_wear_fmus(scenario)
+    regions = check_wear_fmus(scenario)
+    if not args.quiet:
+        for note in (n for _, _, notes in regions for n in notes):
+            print(f"tribosim: note: {note}", file=sys.stderr)
     out = Path(args.out)
     observers = [] if args.quiet else [Progress(end_time(scenario.get), json_lines=args.log_json)]
     summary = run_scenario(scenario, args.out, observers, overwrite=args.overwrite)
@@ -211,11 +239,12 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("path", help="an .fmu file, or the name of a shipped law")
     c.add_argument("--n", type=int, nargs="+", default=None, metavar="N",
                    help="interface sizes to run (default: 1 7 5000 for array FMUs, 1 otherwise)")
-    c.add_argument("--map", action="append", default=[], type=_map_entry,
-                   metavar="FIELD=VARIABLE",
-                   help="map our field (p, v, mu, T, h, hdot) to the FMU's variable, as "
-                        "wear.<body>.variable_map does in a scenario; FIELD= declares it absent "
-                        "(repeatable)")
+    c.add_argument("--map", default=None, metavar="MAPFILE_OR_INLINE",
+                   help="our field (p, v, mu, T, h, hdot) -> the FMU's variable, as "
+                        "wear.<body>.variable_map in a scenario: inline TOML "
+                        "('p = \"pressure\", h = \"wear\"'), or a TOML file (a scenario with "
+                        "one [wear.<body>] variable_map, or variable_map = {...}); "
+                        "FIELD = \"\" declares a field absent")
     c.set_defaults(func=_fmu_check)
 
     d = fsub.add_parser("demo", help="run every shipped law on prescribed paper kinematics")

@@ -29,22 +29,39 @@ def wear_sites(scenario) -> list[WearSite]:
     return sites
 
 
-def check_wear_fmus(scenario) -> None:
+#: The body region of each ``wear.<table>``, as validate names it.
+REGIONS = {"slider": "slider", "base": "base substrate", "glass": "glass strip"}
+
+
+def check_wear_fmus(scenario) -> list[tuple[str, str, list[str]]]:
     """Build every wear component of ``scenario`` with one point (through the registry, as the
-    scene does) and free it; raise ScenarioError naming the ``wear.<table>`` key."""
+    scene does) and free it; raise ScenarioError naming the ``wear.<table>`` key. Returns, per
+    body region (slider, base substrate, glass strip when the pair has one): its name, the law
+    and FMU it uses (or why it does not wear), and the notes on its units (converted or not
+    declared)."""
     from components import registry
     from components.contract import ComponentError
 
-    cls = registry.lookup("wear", scenario.get("components.wear"))
+    g = scenario.get
+    cls = registry.lookup("wear", g("components.wear"))
     ctx = BuildContext(scenario, {}, {})
+    built = {}
     for site in wear_sites(scenario):
-        fmu = scenario.get(f"wear.{site.table}.fmu")
+        fmu = g(f"wear.{site.table}.fmu")
         try:
             comp = cls.from_scenario(ctx, site)
         except ComponentError as exc:
             raise ScenarioError(f"{scenario.path}: wear.{site.table} (fmu = {fmu!r}): {exc}") \
                 from None
+        describe = getattr(comp, "describe", None)
+        built[site.table] = (f"wear.{site.table}: "
+                             + (describe() if describe else f"kind {cls.kind!r}, fmu = {fmu!r}"),
+                             [f"wear.{site.table}: {n}" for n in getattr(comp, "mapping", list)()])
         comp.terminate()
+    tables = ["slider", "base", "glass"] if g("physics.glass") else ["slider", "base"]
+    off = {"slider": "physics.slider_wear"}
+    return [(REGIONS[t], *built.get(t, (f"no wear ({off.get(t, 'physics.base_wear')} = false)",
+                                        []))) for t in tables]
 
 
 def validate_file(path: str | Path, overrides=()) -> str:
@@ -59,8 +76,11 @@ def validate_file(path: str | Path, overrides=()) -> str:
             check_wear_fmus(scenario)
         return f"{path}: batch of {len(runs)} runs, every scenario valid"
     scenario = load_scenario(path, overrides)
-    check_wear_fmus(scenario)
+    regions = check_wear_fmus(scenario)
+    width = max(len(name) for name, _, _ in regions)
     return (f"{path}: valid scenario (pair: {'glass' if scenario.get('physics.glass') else 'reference'}"
             f", f = {scenario.get('loading.frequency')} Hz, mesh level {scenario.get('mesh.level')}"
             f", wear FMUs: {', '.join(s.table for s in wear_sites(scenario)) or 'none'})"
+            + "".join(f"\n  {name:<{width}}  {law}" for name, law, _ in regions)
+            + "".join(f"\nnote: {n}" for _, _, notes in regions for n in notes)
             + "".join(f"\nwarning: {w}" for w in scenario.warnings))

@@ -1,8 +1,8 @@
 """``tribosim fmu check``: an FMU's interface, fmpy's validation, its variable map, a short run.
 
-The variable map (``--map FIELD=VARIABLE``, as ``wear.<body>.variable_map`` in a scenario) is
-resolved as a run would resolve it: every field's variable exists, has the right causality and
-type, and a unit of the field's dimension (converted when not SI); then the FMU runs through it.
+The variable map (``--map``, as ``wear.<body>.variable_map`` in a scenario) is resolved as a run
+would resolve it: every field's variable exists, has the right causality, variability and type,
+and a unit of the field's dimension (converted when not SI); then the FMU runs through it.
 """
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..contract import ComponentError
+from .units import declared_unit
 from ..wear_fmu import WearFmuComponent, resolve_fmu
 
 
@@ -24,8 +25,9 @@ def describe(md) -> list[str]:
     for v in md.modelVariables:
         dims = ",".join(d.variable.name if d.variable is not None else str(d.start)
                         for d in (getattr(v, "dimensions", None) or []))
-        lines.append(f"  {v.name:<{w}} {v.causality:<20} {v.type:<8} {v.unit or '':<6} "
-                     f"{dims:<6} {v.start if v.start is not None else ''}")
+        lines.append(f"  {v.name:<{w}} {v.causality:<20} {v.type:<8} "
+                     f"{declared_unit(v) or '':<6} {dims:<6} "
+                     f"{v.start if v.start is not None else ''}")
     return lines
 
 
@@ -55,7 +57,7 @@ def check_fmu(spec: str, sizes: list[int] | None = None,
             ok = False
             continue
         array = probe.array
-        print(f"map {iface:<14} ok:" + "".join(f"\n  {line}" for line in probe.unit_notes(True)))
+        print(f"map {iface:<14} ok:" + "".join(f"\n  {line}" for line in probe.mapping(True)))
         probe.terminate()
         for n in sizes or ([1, 7, 5000] if array else [1]):
             try:
