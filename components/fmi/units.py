@@ -10,8 +10,9 @@ the unit a variable declares (its own ``unit`` or its ``declaredType``'s) and re
 - a unit with a BaseUnit whose exponents equal the SI unit's: its factor and offset;
 - a unit the model description defines without a BaseUnit: accepted only if its name is the SI
   unit's name;
-- anything else (a unit name UnitDefinitions lacks, other exponents, a zero or non-finite factor,
-  an offset on a ``relativeQuantity``) raises :class:`UnitError`.
+- anything else (a unit name UnitDefinitions lacks, which fmpy already refuses when it reads the
+  model description; other exponents; a zero or non-finite factor; an offset on a
+  ``relativeQuantity``) raises :class:`UnitError`.
 """
 
 from __future__ import annotations
@@ -97,19 +98,15 @@ def si_conversion(md, var, si_unit: str, use: str) -> Conversion:
     if unit is None:
         return Conversion(None)
     definition = next((u for u in md.unitDefinitions if u.name == unit), None)
-    if definition is None:
-        raise UnitError(
-            f"variable {var.name!r} has unit {unit!r}, which is not defined in the model "
-            f"description's UnitDefinitions, but {use} needs {si_unit}: define {unit!r} with a "
-            f"<BaseUnit> (its SI exponents, factor and offset)")
-    base = definition.baseUnit
+    base = definition.baseUnit if definition is not None else None
     if base is None:
-        if unit == si_unit:
+        if definition is not None and unit == si_unit:
             return Conversion(unit)
+        where = "has no <BaseUnit> in" if definition is not None else "is not defined in"
         raise UnitError(
-            f"variable {var.name!r} has unit {unit!r}, which has no <BaseUnit> in the model "
-            f"description's UnitDefinitions, but {use} needs {si_unit}: declare unit={si_unit!r}, "
-            f"or give {unit!r} a <BaseUnit> (its SI exponents, factor and offset)")
+            f"variable {var.name!r} has unit {unit!r}, which {where} the model description's "
+            f"UnitDefinitions, but {use} needs {si_unit}: define {unit!r} with a <BaseUnit> "
+            "(its SI exponents, factor and offset)")
     exponents = {b: int(getattr(base, b)) for b in BASE_UNITS}
     if exponents != {b: want.get(b, 0) for b in BASE_UNITS}:
         raise UnitError(f"variable {var.name!r} has unit {unit!r} ({_dimension(exponents)}), "
@@ -117,10 +114,11 @@ def si_conversion(md, var, si_unit: str, use: str) -> Conversion:
     factor, offset = float(base.factor), float(base.offset)
     if not (math.isfinite(factor) and factor != 0.0 and math.isfinite(offset)):
         raise UnitError(f"variable {var.name!r} has unit {unit!r} with factor = {factor:g}, "
-                        f"offset = {offset:g}; {use} needs a finite, non-zero factor")
+                        f"offset = {offset:g}, but {use} needs {si_unit} = factor x + offset "
+                        "with a finite, non-zero factor")
     relative = var.relativeQuantity or bool(getattr(var.declaredType, "relativeQuantity", False))
     if relative and offset:
         raise UnitError(f"variable {var.name!r} has unit {unit!r} with relativeQuantity = true (a "
-                        f"difference, whose offset FMI ignores), but {use} needs an absolute "
-                        f"value in {si_unit}")
+                        f"difference, whose offset FMI ignores), but {use} needs {si_unit} (an "
+                        "absolute value)")
     return Conversion(unit, factor, offset)
