@@ -29,8 +29,9 @@ checked against its field's SI unit. A unit the model description defines by
 a BaseUnit of the same dimension (MPa, mm/s, degC, um) is converted on every
 transfer, vectorised: inputs ``(x - offset) / factor``, outputs
 ``factor * x + offset``; a variable with no unit is taken as SI; other units
-are refused naming the variable, its unit and the field. Parameters are set
-as given, in the FMU's own units.
+are refused naming the variable, its unit and the field. Mapped variables must
+be ``continuous`` or ``discrete``. Parameters are set as given, in the FMU's
+own units.
 
 An FMU without ``canGetAndSetFMUState`` has ``supports_rollback = False``: it
 runs, but cannot save its state (the master runs it with explicit coupling).
@@ -100,10 +101,13 @@ def wear_keys(table: str, parameters: dict[str, float], what: str) -> tuple[Key,
             f"FMI interface used for the {what}'s wear FMU ('auto': Co-Simulation if it has one)",
             choices=("co-simulation", "model-exchange", "auto")),
         Key(f"{p}.parameters", dict[str, float], parameters, "",
-            f"FMU parameter values for the {what} in the FMU's own (SI) units; names are checked "
-            "against the FMU; the default applies to archard_thermal only ({} for another law)"),
+            f"FMU parameter values for the {what} in the FMU's own units (set as given, not "
+            "converted; SI for the shipped laws); names are checked against the FMU; the default "
+            "applies to archard_thermal only ({} for another law)"),
         Key(f"{p}.variable_map", dict[str, str], {}, "",
-            f"our field name -> the {what} FMU's variable name, for FMUs from other tools"),
+            f"our field name -> the {what} FMU's variable name, for FMUs from other tools; each "
+            "mapped variable's declared unit is checked against the field's SI unit and "
+            "converted when the FMU defines it by factor and offset (MPa, mm/s, degC, um)"),
     )
 
 
