@@ -172,19 +172,75 @@ def test_a_length_mapped_to_the_pressure_is_refused_naming_fmu_variable_and_unit
         assert text in msg, (text, msg)
 
 
-def test_a_constant_output_is_refused(fmus, tmp_path):
-    """FMI allows a constant output (wear_depth that never changes); as our h it is refused."""
-    fmu = tmp_path / "constant_h.fmu"
-    with zipfile.ZipFile(fmus["si"]) as src, zipfile.ZipFile(fmu, "w") as dst:
+def repack(fmu, out, replacements: dict[bytes, bytes]):
+    """A copy of ``fmu`` at ``out`` with each old text of its modelDescription.xml (there once)
+    replaced."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(out, "w") as dst:
         for item in src.infolist():
             data = src.read(item)
             if item.filename == "modelDescription.xml":
-                old = b'variability="continuous" initial="exact"'
-                assert data.count(old) == 1  # wear_depth's
-                data = data.replace(old, b'variability="constant" initial="exact"')
+                for old, new in replacements.items():
+                    assert data.count(old) == 1, old
+                    data = data.replace(old, new)
             dst.writestr(item, data)
+    return out
+
+
+def test_a_constant_output_is_refused(fmus, tmp_path):
+    """FMI allows a constant output (wear_depth that never changes); as our h it is refused."""
+    fmu = repack(fmus["si"], tmp_path / "constant_h.fmu",
+                 {b'variability="continuous" initial="exact"':  # wear_depth's
+                  b'variability="constant" initial="exact"'})
     with pytest.raises(FmuError, match="'wear_depth' \\(field 'h'\\) has variability 'constant'"):
         WearFmuComponent(fmu, N, variable_map=VARIABLE_MAP)
+
+
+DEGC_TYPE = (b'<Unit name="K"><BaseUnit K="1"/></Unit>',
+             b'<Unit name="K"><BaseUnit K="1"/></Unit>\n'
+             b'    <Unit name="degC"><BaseUnit K="1" offset="273.15"/></Unit>')
+
+
+@pytest.mark.parametrize("interface", ["co-simulation", "model-exchange"])
+def test_fmi3_array_fmu_with_a_declared_type_in_degc(tmp_path, interface):
+    """archard_thermal (FMI 3.0, array) with T declared in degC through a Float64Type: its
+    binary still reads the number as K, so fed T_SI it must act as the SI FMU fed T_SI - 273.15
+    (the conversion on the array path, CVODE's included)."""
+    from components.fmi.build import build_fmu
+
+    fmu = repack(build_fmu("archard_thermal"), tmp_path / "archard_degc.fmu", {
+        DEGC_TYPE[0]: DEGC_TYPE[1],
+        b"</UnitDefinitions>": b'</UnitDefinitions>\n  <TypeDefinitions><Float64Type '
+                               b'name="Celsius" unit="degC"/></TypeDefinitions>',
+        b'name="T" valueReference="5" causality="input" unit="K" start="293.15" min="0"':
+        b'name="T" valueReference="5" causality="input" declaredType="Celsius" start="20" '
+        b'min="-273.15"'})
+    degc = WearFmuComponent(fmu, N, interface=interface)
+    si = WearFmuComponent("archard_thermal", N, interface=interface)
+    try:
+        assert (degc.units["T"].unit, degc.units["T"].offset) == ("degC", 273.15)
+        for k in range(10):
+            values = inputs(k)
+            values["T"] = 330.0 + 10.0 * np.arange(N)
+            shifted = dict(values, T=values["T"] - 273.15)
+            for comp, given in ((degc, values), (si, shifted)):
+                comp.set_inputs(given)
+                if k == 0:
+                    comp.initialize(0.0)
+                comp.do_step(0.01 * k, 0.01)
+        a, b = degc.get_outputs(), si.get_outputs()
+        assert np.all(b["h"] > 0)
+        np.testing.assert_allclose(a["h"], b["h"], rtol=1e-12)
+    finally:
+        degc.terminate()
+        si.terminate()
+    wrong = repack(build_fmu("archard_thermal"), tmp_path / "archard_h_in_pa.fmu", {
+        b'name="h" valueReference="6" causality="output" variability="continuous" '
+        b'initial="exact" start="0" unit="m"':
+        b'name="h" valueReference="6" causality="output" variability="continuous" '
+        b'initial="exact" start="0" unit="Pa"'})
+    with pytest.raises(FmuError, match="'h' has unit 'Pa' \\(kg\\^1 m\\^-1 s\\^-2\\), but field h "
+                       "needs m \\(m\\^1\\)"):
+        WearFmuComponent(wrong, N, interface=interface)
 
 
 # --------------------------------------------------------------- runs, validate, fmu check
