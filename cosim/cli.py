@@ -85,9 +85,10 @@ def _run(args) -> int:
 
     scenario = load_scenario(args.scenario, args.set)
     regions = check_wear_fmus(scenario)
-    if not args.quiet:
-        for note in (n for _, _, notes in regions for n in notes):
-            print(f"tribosim: note: {note}", file=sys.stderr)
+    if not args.quiet:  # converted or undeclared units of the wear FMUs
+        for note in (n for _, _, region_notes in regions for n in region_notes):
+            print(json.dumps({"event": "note", "message": note}) if args.log_json
+                  else f"tribosim: note: {note}", file=sys.stderr)
     out = Path(args.out)
     observers = [] if args.quiet else [Progress(end_time(scenario.get), json_lines=args.log_json)]
     summary = run_scenario(scenario, args.out, observers, overwrite=args.overwrite)

@@ -247,14 +247,18 @@ def test_fmi3_array_fmu_with_a_declared_type_in_degc(tmp_path, interface):
 
 def test_a_run_in_engineering_units_equals_the_si_run(fmus, tmp_path):
     """Level 0, 2 s (0.5 s of sliding) of the glass pair with the outside FMU as slider law."""
-    results = {}
-    for key in ("si", "engineering"):
-        code, _, err = cli("run", SCENARIO, "--out", str(tmp_path / key), *sets(fmus[key]))
-        assert code == 0, err
+    results, errs = {}, {}
+    for key, extra in (("si", []), ("engineering", ["--log-json"])):
+        code, _, errs[key] = cli("run", SCENARIO, "--out", str(tmp_path / key), *extra,
+                                 *sets(fmus[key]))
+        assert code == 0, errs[key]
         results[key] = tmp_path / key
-    assert "note: wear.slider: T -> 'temperature' (input, continuous): degC, converted: " \
-           "K = x + 273.15" in err, err
-    assert "note: wear.slider: mu -> 'friction' (input, continuous): no unit (taken as 1)" in err
+    assert "note" not in errs["si"]  # SI units throughout: nothing to note
+    notes = [json.loads(line)["message"] for line in errs["engineering"].splitlines()
+             if '"event": "note"' in line]
+    assert len(notes) == 6 and "wear.slider: T -> 'temperature' (input, continuous): degC, " \
+        "converted: K = x + 273.15" in notes, notes
+    assert "wear.slider: mu -> 'friction' (input, continuous): no unit (taken as 1)" in notes
     a, b = (json.loads((results[k] / "summary.json").read_text()) for k in ("si", "engineering"))
     assert a["windows"] == b["windows"] and a["midpoint_wear_slider_m"] > 0
     assert b["midpoint_wear_slider_m"] == pytest.approx(a["midpoint_wear_slider_m"], rel=1e-12)
