@@ -344,3 +344,24 @@ def test_fmu_check_with_a_map_passes_and_fails(fmus, tmp_path):
 def test_fmu_check_refuses_a_malformed_map_with_exit_2(fmus, text, expected):
     code, _, err = cli("fmu", "check", str(fmus["si"]), "--map", text)
     assert code == 2 and expected in err and "Traceback" not in err, err
+
+
+def test_validate_names_the_kind_of_a_wear_law_that_is_no_fmu(monkeypatch):
+    """A wear kind registered from outside (docs/extending.md) need not describe itself."""
+    from components import registry
+
+    class Closed:
+        role, kind = "wear", "closed-form"
+
+        @classmethod
+        def from_scenario(cls, ctx, site):
+            return cls()
+
+        def terminate(self):
+            pass
+
+    monkeypatch.setattr(registry, "lookup", lambda role, kind: Closed)
+    code, out, _ = cli("validate", "scenarios/glass.toml")
+    assert code == 0
+    assert "  slider          wear.slider: kind 'closed-form', fmu = 'archard_thermal'" in out, out
+    assert out.count("kind 'closed-form'") == 3 and "note" not in out
