@@ -2,8 +2,10 @@
 
 Beyond the schema (:func:`cosim.scenario.load_scenario`), every wear FMU the scene would
 create is loaded once with one interface point, so a missing file, a parameter the FMU does
-not have, or a ``variable_map`` entry naming a variable it lacks is reported before any run,
-as a ScenarioError naming the file and the key.
+not have, a ``variable_map`` entry naming a variable it lacks or a unit of the wrong dimension
+(:mod:`components.fmi.units`) is reported before any run, as a ScenarioError naming the file and
+the key. A valid scenario is described with one line per body region (the law and FMU it uses)
+and a note per converted or undeclared unit.
 """
 
 from __future__ import annotations
