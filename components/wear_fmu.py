@@ -24,6 +24,15 @@ the step.
 mapped to ``""`` is declared absent (allowed for ``v``, ``mu``, ``T``,
 ``hdot``).
 
+Units (:mod:`components.fmi.units`): each mapped variable's declared unit is
+checked against its field's SI unit. A unit the model description defines by
+a BaseUnit of the same dimension (MPa, mm/s, degC, um) is converted on every
+transfer, vectorised: inputs ``(x - offset) / factor``, outputs
+``factor * x + offset``; a variable with no unit is taken as SI; other units
+are refused naming the variable, its unit and the field. Mapped variables must
+be ``continuous`` or ``discrete``. Parameters are set as given, in the FMU's
+own units.
+
 An FMU without ``canGetAndSetFMUState`` has ``supports_rollback = False``: it
 runs, but cannot save its state (the master runs it with explicit coupling).
 With ``canSerializeFMUState``, a saved state can be turned into bytes and back
@@ -43,6 +52,7 @@ import numpy as np
 from .contract import Port, copy_arrays
 from .fmi.adapter import CvodeStepper, FmiModel, FmuError
 from .fmi.build import build_fmu, shipped_laws
+from .fmi.units import Conversion, UnitError, si_conversion
 from .keys import Key
 from .registry import register
 from .roles import BuildContext, WearSite
@@ -91,10 +101,13 @@ def wear_keys(table: str, parameters: dict[str, float], what: str) -> tuple[Key,
             f"FMI interface used for the {what}'s wear FMU ('auto': Co-Simulation if it has one)",
             choices=("co-simulation", "model-exchange", "auto")),
         Key(f"{p}.parameters", dict[str, float], parameters, "",
-            f"FMU parameter values for the {what} in the FMU's own (SI) units; names are checked "
-            "against the FMU; the default applies to archard_thermal only ({} for another law)"),
+            f"FMU parameter values for the {what} in the FMU's own units (set as given, not "
+            "converted; SI for the shipped laws); names are checked against the FMU; the default "
+            "applies to archard_thermal only ({} for another law)"),
         Key(f"{p}.variable_map", dict[str, str], {}, "",
-            f"our field name -> the {what} FMU's variable name, for FMUs from other tools"),
+            f"our field name -> the {what} FMU's variable name, for FMUs from other tools; each "
+            "mapped variable's declared unit is checked against the field's SI unit and "
+            "converted when the FMU defines it by factor and offset (MPa, mm/s, degC, um)"),
     )
 
 
@@ -190,9 +203,15 @@ class WearFmuComponent:
                     f"variable {var_name!r} (field {field!r}) has causality "
                     f"{var.causality!r}; expected {want!r}"
                 )
+            if var.variability not in ("continuous", "discrete"):
+                raise self.fmu.error(
+                    f"variable {var_name!r} (field {field!r}) has variability "
+                    f"{var.variability!r}; expected 'continuous' or 'discrete' (a value that "
+                    "changes during the run)")
             if var.type not in ("Float64", "Real"):
                 raise self.fmu.error(f"variable {var_name!r} is {var.type}; expected Float64/Real")
             self._vars[field] = var
+        self.units = {f: self._conversion(f, v) for f, v in self._vars.items()}
         dims = {f: tuple(getattr(v, "dimensions", None) or ()) for f, v in self._vars.items()}
         self.array = any(dims.values())
         if self.array:
@@ -210,6 +229,28 @@ class WearFmuComponent:
         self._in_fields = [f for f in INPUT_UNITS if f in self._vars]
         self._field_index = {f: i for i, f in enumerate(self._in_fields)}
         self._out_index = {f: i for i, f in enumerate(f for f in OUTPUT_UNITS if f in self._vars)}
+
+    def _conversion(self, field: str, var) -> Conversion:
+        """The unit conversion of ``field``'s variable; refuses units of another dimension."""
+        try:
+            return si_conversion(self.fmu.md, var, _si(field), f"field {field}")
+        except UnitError as exc:
+            raise self.fmu.error(str(exc)) from None
+
+    def describe(self) -> str:
+        """The law (model name), FMI version, interface, instancing and FMU file, in one line."""
+        md = self.fmu.md
+        iface = "model-exchange" if self.fmu.model_exchange else "co-simulation"
+        return (f"law {md.modelName!r} (FMI {md.fmiVersion} {iface}, "
+                f"{'array' if self.array else 'one instance per point'}) from {self.path}")
+
+    def mapping(self, every: bool = False) -> list[str]:
+        """``field -> 'variable' (causality, variability): unit`` for each mapped field whose
+        unit is converted or not declared (``every``: for each mapped field)."""
+        return [f"{f} -> {v.name!r} ({v.causality}, {v.variability}): "
+                f"{self.units[f].describe(_si(f))}"
+                for f, v in self._vars.items()
+                if every or self.units[f].unit is None or not self.units[f].identity]
 
     def _resolve_parameters(self, params: dict[str, float]) -> dict[int, float]:
         """Value reference -> value of each parameter to set."""
@@ -281,7 +322,7 @@ class WearFmuComponent:
             if np.size(value) != self.n:
                 raise self.fmu.error(
                     f"input {field!r} has {np.size(value)} values; expected {self.n}")
-            buf[:, i, :] = np.reshape(value, self._shape)
+            self.units[field].to_fmu(np.reshape(value, self._shape), buf[:, i, :])
         self._in_dirty = True
         if not np.isfinite(buf).all():
             self._raise_non_finite()
@@ -404,4 +445,11 @@ class WearFmuComponent:
             self._in_dirty = False
 
     def _field_out(self, field: str) -> np.ndarray:
-        return self._outputs.values[:, self._out_index[field], :].reshape(self.n)
+        """Output ``field`` in SI units (a view of the buffer when no conversion applies)."""
+        raw = self._outputs.values[:, self._out_index[field], :].reshape(self.n)
+        return self.units[field].to_si(raw)
+
+
+def _si(field: str) -> str:
+    """The SI unit of a field."""
+    return INPUT_UNITS.get(field) or OUTPUT_UNITS[field]
