@@ -5,7 +5,8 @@ Sources: ``tests/data/point_archard_fmi2.c`` (the binary) and
 the same GUID). The FMU has one interface point with scalar variables named
 unlike our fields (``contact_pressure``, ``slip_velocity``, ``friction``,
 ``temperature`` -> ``wear_depth``, ``wear_rate``), so a component needs a
-variable map to drive it.
+variable map to drive it. ``fault="segfault"`` or ``"hang"`` builds a faulty copy whose
+``fmi2DoStep`` crashes the process or never returns from a given time on (the isolation tests).
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ SOURCE = DATA / "point_archard_fmi2.c"
 MODEL_DESCRIPTION = DATA / "point_archard_fmi2.xml"
 MODEL_IDENTIFIER = "point_archard"
 CFLAGS = ["-std=c11", "-O2", "-fPIC", "-shared", "-Wall"]
+#: the faults a test FMU can be built with -> the C macros that plant them
+FAULTS = {"segfault": [], "hang": ["-DFAULT_HANG"]}
 
 #: Our field names -> the test FMU's variable names.
 VARIABLE_MAP = {"p": "contact_pressure", "v": "slip_velocity", "mu": "friction",
@@ -30,11 +33,14 @@ class PointFmuBuildError(RuntimeError):
     """The test FMU could not be compiled or packed."""
 
 
-def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
+def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True, fault: str | None = None,
+                    fault_at: float = 0.0) -> Path:
     """Compile and pack ``point_archard.fmu`` in ``tmp_dir``; return its path.
 
     ``state_access=False`` packs ``point_archard_no_state.fmu`` instead, whose model description
-    declares ``canGetAndSetFMUstate="false"`` (the binary keeps the functions).
+    declares ``canGetAndSetFMUstate="false"`` (the binary keeps the functions). ``fault``
+    (a key of :data:`FAULTS`) packs ``point_archard_<fault>.fmu``, whose ``fmi2DoStep`` from
+    the communication point ``fault_at`` (s) on segfaults or hangs.
     """
     import fmpy
 
@@ -45,10 +51,15 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
     # FMI 2.0 names the binary folder by fmpy.platform ("linux64"), not the
     # FMI 3.0 platform tuple ("x86_64-linux").
     lib_rel = f"binaries/{fmpy.platform}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
-    lib = tmp_dir / "point_archard_build" / lib_rel
+    variant = "" if state_access else "_no_state"
+    defines = []
+    if fault is not None:
+        variant += f"_{fault}"
+        defines = [f"-DFAULT_AT={fault_at!r}", *FAULTS[fault]]
+    lib = tmp_dir / f"point_archard{variant}_build" / lib_rel
     lib.parent.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"
-    cmd = [cc, *CFLAGS, f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
+    cmd = [cc, *CFLAGS, *defines, f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
         raise PointFmuBuildError(
@@ -60,7 +71,7 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True) -> Path:
         declared = 'canGetAndSetFMUstate="true"'
         assert xml.count(declared) == 1, f"{MODEL_DESCRIPTION} does not declare {declared} once"
         xml = xml.replace(declared, 'canGetAndSetFMUstate="false"')
-    fmu = tmp_dir / f"{MODEL_IDENTIFIER}{'' if state_access else '_no_state'}.fmu"
+    fmu = tmp_dir / f"{MODEL_IDENTIFIER}{variant}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("modelDescription.xml", xml)
         zf.write(lib, lib_rel)

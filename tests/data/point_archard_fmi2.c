@@ -7,11 +7,17 @@
  * behind a scalar interface with names of its own (the names a Modelica tool
  * might export), so that the component's variable map is exercised.
  * fmi2DoStep integrates wear_depth += wear_rate * dt, the inputs held.
+ * Built with -DFAULT_AT=<t> (tests/fmi2_point.py, fault=...), fmi2DoStep from a communication
+ * point >= t s segfaults (a write through a null pointer), or with -DFAULT_HANG never returns.
  *
  * Value references (see point_archard_fmi2.xml, which shares GUID):
  *   0 contact_pressure (Pa)  1 slip_velocity (m/s)  2 friction (1)  3 temperature (K)
  *   4 wear_depth (m)         5 wear_rate (m/s)      6..15 the parameters
  */
+#ifdef FAULT_AT
+#define _POSIX_C_SOURCE 200809L /* sleep */
+#include <unistd.h>
+#endif
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -268,12 +274,26 @@ fmi2Status fmi2CancelStep(fmi2Component comp)
 
 /* ------------------------------------------------------ co-simulation */
 
+#ifdef FAULT_AT
+static void fault(void)
+{
+#ifdef FAULT_HANG
+    for (;;) sleep(1);
+#else
+    *(volatile int *)0 = 1;
+#endif
+}
+#endif
+
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
 {
     INST(comp);
     (void)noSetFMUStatePriorToCurrentPoint;
     if (c->d.phase != STEPPING) FAIL(c, "%s: fmi2DoStep outside Step Mode", c->name);
+#ifdef FAULT_AT
+    if (currentCommunicationPoint >= FAULT_AT) fault();
+#endif
     if (!(communicationStepSize >= 0.0) || !isfinite(communicationStepSize))
         FAIL(c, "%s: step size %g is not finite and non-negative", c->name, communicationStepSize);
     if (update_rate(c) != fmi2OK) return fmi2Error;  /* the state is left untouched */
