@@ -1,37 +1,49 @@
-"""Running independent tasks: in this process, on local worker processes, or on a Dask cluster.
+"""Running independent tasks: on local worker processes, or on a Dask cluster.
 
 A :class:`Task` is a picklable top-level function and its arguments. :func:`run_tasks` runs a
 list of them and calls ``on_done(result)`` in this process as each finishes; ``on_done`` may
 return further tasks, which join the queue (e.g. a study that adds runs once others are in).
 
-- ``workers <= 1`` and no ``scheduler``: one after the other in this process, in order;
-- ``workers > 1``: on up to ``workers`` local ``spawn`` processes, each with one BLAS thread
-  (the processes already fill the cores), started in order as processes free up. Each process
-  runs one task at a time and is reused for the next, so that a process that dies (a crash, a
-  kill) takes exactly its own task with it: that task's result is failed, the process is
-  replaced, and the other tasks go on;
-- ``scheduler`` (a Dask distributed address, ``tcp://HOST:PORT``): on that cluster. A task whose
-  workers keep dying is given up by the scheduler (``KilledWorker``) and its result is failed.
+- no ``scheduler``: on up to ``workers`` local ``spawn`` processes (one with ``workers <= 1``:
+  the tasks run one after the other, in order, but never in this process), each with one BLAS
+  thread (the processes already fill the cores), started in order as processes free up. Each
+  process runs one task at a time and is reused for the next, so that a process that dies (a
+  segfault in an FMU, a kill) takes exactly its own task with it: that task's result is failed,
+  the process is replaced, and the other tasks go on. A task that runs longer than
+  ``timeout_s`` (s, wall time; 0: no limit) has its process killed and replaced;
+- ``scheduler`` (a Dask distributed address, ``tcp://HOST:PORT``): on that cluster, each task
+  in a child process of the Dask worker (:func:`_isolated`), so that a task that crashes or
+  runs past ``timeout_s`` (then killed) fails alone and the Dask workers live on. A task whose
+  Dask workers themselves keep dying is given up by the scheduler (``KilledWorker``) and its
+  result is failed.
 
-The error of a task whose process died begins with ``worker process died:``; a task that
-raises gives a failed result too (``<exception type>: <message>``, in every mode): nothing here
-raises for a task. In this process, though, a task that kills the process kills the caller. A per-task time limit
-would go where a process runs its task (:class:`_Slot`): kill and replace it.
+The error of a task whose process died is ``crashed: signal 11 (SIGSEGV)`` (or ``crashed: exit
+status N``; on Dask ``crashed: KilledWorker: ...``), that of a task past its time limit ``timed
+out after T s``; a task that raises gives a failed result too (``<exception type>: <message>``,
+in every mode): nothing here raises for a task.
 """
 
 from __future__ import annotations
 
-import concurrent.futures
+import math
 import multiprocessing
+import multiprocessing.connection
 import os
+import pickle
+import signal
+import subprocess
+import sys
+import tempfile
+import time
 from collections import deque
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+CRASHED = "crashed: "  # the beginning of the error of a task whose process died
+EXIT_WAIT_S = 5.0  # how long a worker process that closed its pipe is given to end
 
 
 @dataclass(frozen=True)
@@ -60,17 +72,15 @@ Callback = Callable[[Result], Iterable[Task] | None]
 
 
 def run_tasks(tasks: Iterable[Task], on_done: Callback, workers: int = 1,
-              scheduler: str | None = None) -> None:
-    """Run ``tasks`` (and whatever ``on_done`` returns) serially, on ``workers`` local
-    processes, or on the Dask ``scheduler``; ``on_done(result)`` is called as each finishes."""
+              scheduler: str | None = None, timeout_s: float = 0.0) -> None:
+    """Run ``tasks`` (and whatever ``on_done`` returns) on ``workers`` local processes or on the
+    Dask ``scheduler``; ``on_done(result)`` is called as each finishes; a task running past
+    ``timeout_s`` (s; 0: no limit) is ended and failed."""
     queue = deque(tasks)
     if scheduler:
-        _on_dask(queue, on_done, scheduler)
-    elif workers <= 1:
-        while queue:
-            queue.extend(on_done(_call(queue.popleft())) or ())
+        _on_dask(queue, on_done, scheduler, timeout_s)
     else:
-        _on_processes(queue, on_done, workers)
+        _on_processes(queue, on_done, max(1, workers), timeout_s)
 
 
 def _call(task: Task) -> Result:
@@ -84,51 +94,117 @@ def _text(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {exc}"
 
 
-class _Slot:
-    """One local worker process (a single-process pool) that runs one task at a time."""
+def _serve(conn) -> None:
+    """The loop of a worker process: run each task received on ``conn``, send back
+    ``(value, error)``; end when the pipe closes."""
+    while True:
+        try:
+            task = conn.recv()
+        except EOFError:
+            return
+        except Exception as exc:  # noqa: BLE001 -- a task that cannot be unpickled here
+            conn.send((None, _text(exc)))
+            continue
+        result = _call(task)
+        try:
+            conn.send((result.value, result.error))
+        except Exception as exc:  # noqa: BLE001 -- a value that cannot be pickled
+            conn.send((None, f"the result cannot be sent back: {_text(exc)}"))
+
+
+def death(exitcode: int | None) -> str:
+    """The error of a task whose process ended with ``exitcode`` (negative: the signal)."""
+    if exitcode is not None and exitcode < 0:
+        try:
+            name = f" ({signal.Signals(-exitcode).name})"
+        except ValueError:
+            name = ""
+        return f"{CRASHED}signal {-exitcode}{name}"
+    return f"{CRASHED}exit status {exitcode}"
+
+
+class _Worker:
+    """One local worker process that runs one task at a time, sent through a pipe."""
 
     def __init__(self, context):
-        self.pool = ProcessPoolExecutor(max_workers=1, mp_context=context)
+        self.conn, child = context.Pipe()
+        self.process = context.Process(target=_serve, args=(child,), name="tribosim-worker")
+        self.process.start()
+        child.close()
+        self.task: Task | None = None
+        self.deadline = math.inf  # time.monotonic() by which the task must be done
 
-    def submit(self, task: Task) -> concurrent.futures.Future:
-        return self.pool.submit(task.fn, *task.args)
+    def submit(self, task: Task, timeout_s: float) -> None:
+        self.task = task
+        self.deadline = time.monotonic() + timeout_s if timeout_s else math.inf
+        self.conn.send(task)
 
-    def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
+    def outcome(self, timeout_s: float) -> Result | None:
+        """The result of the task in progress, if it is over (returned, died or past its time
+        limit: then the process is killed); None while it runs."""
+        if self.conn.poll():
+            try:
+                value, error = self.conn.recv()
+            except (EOFError, OSError):  # the process died
+                self.close()
+                return Result(self.task, error=death(self.process.exitcode))
+            task, self.task = self.task, None
+            return Result(task, value, error)
+        if time.monotonic() >= self.deadline:
+            self.close(kill=True)
+            return Result(self.task, error=f"timed out after {timeout_s:g} s")
+        return None
+
+    def close(self, kill: bool = False) -> None:
+        """End the process: at once with ``kill``, else by closing its pipe."""
+        if kill:
+            self.process.kill()
+        self.conn.close()
+        self.process.join(EXIT_WAIT_S)
+        if self.process.exitcode is None:
+            self.process.kill()
+            self.process.join()
 
 
-def _on_processes(queue: deque, on_done: Callback, workers: int) -> None:
+def _on_processes(queue: deque, on_done: Callback, workers: int, timeout_s: float) -> None:
     for var in THREAD_VARIABLES:
         os.environ.setdefault(var, "1")
     context = multiprocessing.get_context("spawn")
-    idle: list[_Slot] = []
-    running: dict[concurrent.futures.Future, tuple[Task, _Slot]] = {}
+    idle: list[_Worker] = []
+    busy: list[_Worker] = []
     try:
-        while queue or running:
-            while queue and (idle or len(running) < workers):
-                slot = idle.pop() if idle else _Slot(context)
-                task = queue.popleft()
-                running[slot.submit(task)] = (task, slot)
-            finished, _ = concurrent.futures.wait(running,
-                                                  return_when=concurrent.futures.FIRST_COMPLETED)
-            for future in finished:
-                task, slot = running.pop(future)
+        while queue or busy:
+            while queue and (idle or len(busy) < workers):
+                worker, task = idle.pop() if idle else _Worker(context), queue.popleft()
                 try:
-                    result = Result(task, future.result())
-                    idle.append(slot)
-                except BrokenProcessPool as exc:
-                    result = Result(task, error=f"worker process died: {_text(exc)}")
-                    slot.close()
-                except Exception as exc:  # noqa: BLE001 -- the task raised
-                    result = Result(task, error=_text(exc))
-                    idle.append(slot)
+                    worker.submit(task, timeout_s)
+                except Exception as exc:  # noqa: BLE001 -- a task that cannot be pickled
+                    idle.append(worker)
+                    queue.extend(on_done(Result(task, error=_text(exc))) or ())
+                    continue
+                busy.append(worker)
+            if not busy:  # every task left could not be sent
+                continue
+            first = min(w.deadline for w in busy)
+            multiprocessing.connection.wait(
+                [w.conn for w in busy] + [w.process.sentinel for w in busy],
+                None if first == math.inf else max(0.0, first - time.monotonic()))
+            for worker in list(busy):
+                result = worker.outcome(timeout_s)
+                if result is None:
+                    continue
+                busy.remove(worker)
+                if worker.process.exitcode is None:
+                    idle.append(worker)
                 queue.extend(on_done(result) or ())
     finally:
-        for slot in idle + [slot for _, slot in running.values()]:
-            slot.close()
+        for worker in idle:
+            worker.close()
+        for worker in busy:
+            worker.close(kill=True)
 
 
-def _on_dask(queue: deque, on_done: Callback, scheduler: str) -> None:
+def _on_dask(queue: deque, on_done: Callback, scheduler: str, timeout_s: float) -> None:
     from distributed import Client, as_completed
     from distributed.scheduler import KilledWorker
 
@@ -136,7 +212,7 @@ def _on_dask(queue: deque, on_done: Callback, scheduler: str) -> None:
         tasks = {}
 
         def submit(task: Task):
-            future = client.submit(task.fn, *task.args, pure=False)
+            future = client.submit(_isolated, task, timeout_s, pure=False)
             tasks[future.key] = task
             return future
 
@@ -144,10 +220,41 @@ def _on_dask(queue: deque, on_done: Callback, scheduler: str) -> None:
         for future in futures:
             task = tasks.pop(future.key)
             try:
-                result = Result(task, future.result())
+                result = Result(task, *future.result())
             except KilledWorker as exc:
-                result = Result(task, error=f"worker process died: {_text(exc)}")
-            except Exception as exc:  # noqa: BLE001 -- the task raised
+                result = Result(task, error=f"{CRASHED}{_text(exc)}")
+            except Exception as exc:  # noqa: BLE001 -- the Dask worker failed
                 result = Result(task, error=_text(exc))
             for extra in on_done(result) or ():
                 futures.add(submit(extra))
+
+
+def _isolated(task: Task, timeout_s: float) -> tuple[Any, str]:
+    """Run ``task`` in a child process of this one (a Dask worker: a daemonic process, which
+    :mod:`multiprocessing` may not fork, but :mod:`subprocess` may), killed past ``timeout_s``
+    (s; 0: no limit); returns ``(value, error)``, so that a crash or a hang takes only the task."""
+    with tempfile.TemporaryDirectory(prefix="tribosim-task-") as folder:
+        out = Path(folder) / "result.pickle"
+        child = subprocess.Popen([sys.executable, "-c", "import sys; from cosim.executor import "
+                                  "_serve_once; _serve_once(sys.argv[1])", str(out)],
+                                 stdin=subprocess.PIPE)
+        try:
+            child.communicate(pickle.dumps(task), timeout=timeout_s or None)
+        except subprocess.TimeoutExpired:
+            child.kill()
+            child.wait()
+            return None, f"timed out after {timeout_s:g} s"
+        if child.returncode != 0 or not out.is_file():
+            return None, death(child.returncode)
+        return pickle.loads(out.read_bytes())
+
+
+def _serve_once(out: str) -> None:
+    """The child of :func:`_isolated`: run the task pickled on stdin, pickle ``(value, error)``
+    into the file ``out``."""
+    try:
+        result = _call(pickle.load(sys.stdin.buffer))
+        data = pickle.dumps((result.value, result.error))
+    except Exception as exc:  # noqa: BLE001 -- a task or value that cannot be (un)pickled
+        data = pickle.dumps((None, _text(exc)))
+    Path(out).write_bytes(data)
