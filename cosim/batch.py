@@ -8,6 +8,7 @@ description = "..."                       # free text
 runs = [{ label = "reference", scenario = "reference.toml" },   # paths relative to this file
         { label = "glass", scenario = "glass.toml", set = ["mesh.level=0"] }]
 set = ["mesh.level=1"]                    # overrides for every run (dotted key = TOML value)
+timeout_s = 3600                          # s, wall time per run (0 or absent: no limit)
 [batch.sweep]
 "loading.frequency" = [0.3, 0.4, 0.5]     # every run at every value (product over keys)
 ```
@@ -17,8 +18,13 @@ name is sanitised (letters, digits, ``.``, ``_``, ``+`` and ``-``; other charact
 ``_``; a name longer than 100 characters is cut and ends in a hash of the whole), so that no
 folder escapes ``DIR``, and made unique (``-2``, ``-3``, ...). A sweep that lists a value twice
 is refused.
-Every scenario is validated before anything runs. A failed run is reported (status
-``failed`` with its error) and the others complete. The comparison goes to
+Every scenario is validated before anything runs. Every run goes in a process of its own
+(also with one worker), so a failed run is reported (status ``failed`` with its error) and the
+others complete, whether the run raised, crashed natively (``crashed: signal 11 (SIGSEGV)``,
+e.g. a segfault in an FMU) or ran past ``batch.timeout_s`` (``timed out after 3600 s``: its
+process is killed; its folder keeps the windows ``results.h5`` had flushed, and no
+``summary.json``). A run that wrote its ``summary.json`` before its process ended (the FMU
+watchdog, ``coupling.fmu_timeout_s``) is reported with that summary. The comparison goes to
 ``DIR/comparison.csv``, ``DIR/comparison.md`` and the figures of :mod:`cosim.post.compare` and
 :mod:`cosim.post.histories`.
 Runs go through :mod:`cosim.executor`: a local process pool (``workers``), or with ``scheduler``
@@ -51,7 +57,7 @@ COLUMNS = (("run", "run", None), ("label", "label", None), ("status", "status", 
            ("max_temperature_base_K", "max_temperature_base_K", 1.0),
            ("iterations_mean", "iterations_mean", 1.0), ("windows", "windows", None),
            ("wall_time_s", "wall_time_s", 1.0))
-BATCH_KEYS = {"description", "runs", "set", "sweep"}
+BATCH_KEYS = {"description", "runs", "set", "sweep", "timeout_s"}
 RUN_KEYS = {"label", "scenario", "set"}
 MAX_RUNS = 10_000  # runs one batch file may expand to
 NAME_CHARS = 100  # longest run folder name kept whole
@@ -82,8 +88,21 @@ def run_name(label: str, pairs: tuple[tuple[str, object], ...]) -> str:
     return safe
 
 
+@dataclass(frozen=True)
+class Batch:
+    """A batch file read: its runs and ``timeout_s`` (s, wall time per run; 0: no limit)."""
+
+    runs: list[Run]
+    timeout_s: float
+
+
 def load_batch(path: str | Path) -> list[Run]:
     """The runs of a batch file, every scenario validated (ScenarioError names file and key)."""
+    return read_batch(path).runs
+
+
+def read_batch(path: str | Path) -> Batch:
+    """The batch file ``path``, every scenario validated (ScenarioError names file and key)."""
     path = Path(path)
     data = parse_toml(read_text(path, "batch file"), str(path))
     if set(data) != {"batch"}:
@@ -95,6 +114,11 @@ def load_batch(path: str | Path) -> list[Run]:
             raise _error(path, f"batch.{key}", batch[key],
                          "unknown key" + (f"; did you mean batch.{hint}?" if hint else ""))
     common = _strings(path, "batch.set", batch.get("set", []))
+    timeout = batch.get("timeout_s", 0.0)
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) \
+            or not 0.0 <= timeout < math.inf:
+        raise _error(path, "batch.timeout_s", timeout,
+                     "the wall time per run in s, a number >= 0 (0: no limit)")
     sweep = batch.get("sweep", {})
     if not isinstance(sweep, dict) or not all(isinstance(v, list) and v for v in sweep.values()):
         raise _error(path, "batch.sweep", sweep, "a table of dotted keys to non-empty lists")
@@ -136,7 +160,7 @@ def load_batch(path: str | Path) -> list[Run]:
             runs.append(Run(name, label, scenario, overrides, pairs))
     for run in runs:  # validate everything before anything runs
         load_scenario(run.scenario, run.overrides)
-    return runs
+    return Batch(runs, float(timeout))
 
 
 def _strings(path: Path, key: str, value) -> list[str]:
@@ -176,10 +200,12 @@ def run_batch(path: str | Path, out: str | Path, workers: int = 2,
     """Run every member of the batch file ``path`` into ``out``; returns their summaries, in the
     file's order. ``progress(done, total, row)`` is called as each run finishes. ``out`` is
     locked for the batch, and member folders that hold runs are refused unless ``overwrite``
-    (:mod:`cosim.run_folder`). The runs go through :func:`cosim.executor.run_tasks`."""
+    (:mod:`cosim.run_folder`). The runs go through :func:`cosim.executor.run_tasks`, each in a
+    process of its own, ended past ``batch.timeout_s``."""
     from .run_folder import claim, prepare_members
 
-    runs = load_batch(path)
+    batch = read_batch(path)
+    runs = batch.runs
     with claim(out, overwrite):  # refuses "" before it becomes "."
         out = Path(out)
         prepare_members(out, [run.name for run in runs], overwrite)
@@ -187,16 +213,27 @@ def run_batch(path: str | Path, out: str | Path, workers: int = 2,
 
         def finished(result: Result) -> None:
             run = result.task.args[0]
-            row = result.value if result.ok else _row(run, {"status": "failed",
-                                                            "error": result.error})
+            row = result.value if result.ok else _failed_row(run, out / run.name, result.error)
             rows[run.name] = row
             if progress is not None:
                 progress(len(rows), len(runs), row)
 
-        run_tasks([Task(execute, (run, str(out))) for run in runs], finished, workers, scheduler)
+        run_tasks([Task(execute, (run, str(out))) for run in runs], finished, workers, scheduler,
+                  batch.timeout_s)
         ordered = [rows[run.name] for run in runs]
         write_comparison(ordered, runs, out)
         return ordered
+
+
+def _failed_row(run: Run, folder: Path, error: str) -> dict:
+    """The row of a run whose process ended without a summary returned (``error``: why, e.g.
+    ``crashed: signal 11 (SIGSEGV)``): the ``summary.json`` it wrote before it ended, if any
+    (its folder was empty when the batch began), else the error alone."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        summary = {}
+    return _row(run, {**summary, "status": "failed", "error": summary.get("error") or error})
 
 
 def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:

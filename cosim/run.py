@@ -14,6 +14,13 @@ validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys 
 :mod:`cosim.tribometer` (``normal_control``, ``motion``, ``cycles_reached``,
 ``cycles_simulated``, ``duty_ratio``, ``cycle_jump``), ``timings_s`` (set-up, each component,
 acceleration, rollback, recording, figures).
+
+With ``coupling.fmu_timeout_s`` > 0 the FMU watchdog (:mod:`components.fmi.watchdog`) watches
+the run: an FMU call that does not return within it ends the process (exit 1) after
+:func:`_end_hung_run` has flushed and closed ``results.h5`` (every accepted window) and written
+a ``summary.json`` with ``status = "failed"``, the error, and what the master had recorded
+(``windows``, ``rejected_windows``, ``t_end_s``, ``components``, ``warnings``, ``wall_time_s``,
+``timings_s``; no wear or audit values: the fields were mid-window).
 """
 
 from __future__ import annotations
@@ -24,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from components.fmi.watchdog import watch
 from components.kinematics import end_time
 
 from . import validity
@@ -60,25 +68,30 @@ def _run(scenario, out: Path, observers) -> dict:
         scene.terminate()
         raise
     error, write_failed, end, jumps = None, False, None, None
-    try:
+
+    def hung(message: str) -> str:
+        return _end_hung_run(scene, master, recorder, out, message, started, setup_s)
+
+    with watch(scenario.get("coupling.fmu_timeout_s"), hung, "coupling.fmu_timeout_s"):
         try:
-            if scenario.get("cycle_jump.enabled"):
-                jumps = CycleJumps(scene, master, recorder)
-                jumps.run()
-            else:
-                master.run(0.0, end_time(scenario.get))
-        except CouplingError as exc:
-            error = str(exc)
-        except OutputWriteError as exc:
-            error, write_failed = str(exc), True
-        if not write_failed:
             try:
-                recorder.flush()
+                if scenario.get("cycle_jump.enabled"):
+                    jumps = CycleJumps(scene, master, recorder)
+                    jumps.run()
+                else:
+                    master.run(0.0, end_time(scenario.get))
+            except CouplingError as exc:
+                error = str(exc)
             except OutputWriteError as exc:
                 error, write_failed = str(exc), True
-        end = recorder.state_fields() if master.windows else None
-    finally:
-        scene.terminate()
+            if not write_failed:
+                try:
+                    recorder.flush()
+                except OutputWriteError as exc:
+                    error, write_failed = str(exc), True
+            end = recorder.state_fields() if master.windows else None
+        finally:
+            scene.terminate()
     summary = summarize(scene, master, recorder, error, end, jumps.summary() if jumps else None)
     summary["timings_s"] = {"setup": setup_s, **master.timings}
     recorder.close(flush=not write_failed)
@@ -115,6 +128,28 @@ def _run(scenario, out: Path, observers) -> dict:
     if error is not None:
         raise CouplingError(error)
     return summary
+
+
+def _end_hung_run(scene, master, recorder, out: Path, message: str, started: float,
+                  setup_s: float) -> str:
+    """The FMU watchdog's end of a run (on the watchdog's thread, while the main thread is
+    stuck in an FMU call it will not come back from: see :mod:`components.fmi.watchdog` for
+    why the recorder's h5py file may be used here): flush and close ``results.h5``, write
+    ``summary.json`` (status "failed"); returns the error, with what the file holds."""
+    last = master.windows[-1] if master.windows else None
+    summary = {"status": "failed", "error": message, "windows": len(master.windows),
+               "rejected_windows": master.rejected,
+               "t_end_s": last.t + last.dt if last else 0.0,
+               "components": scene.components, "warnings": list(scene.scenario.warnings),
+               "wall_time_s": time.perf_counter() - started,
+               "timings_s": {"setup": setup_s, **master.timings}}
+    try:
+        recorder.close()  # flushes the buffered windows first
+        summary["error"] = f"{message}; {recorder.path.name} holds {recorder.holds()}"
+        write_summary(recorder.path, summary)
+    finally:
+        write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return summary["error"]
 
 
 def summarize(scene, master, recorder, error, end=None, jumps: dict | None = None) -> dict:

@@ -38,6 +38,7 @@ from typing import Sequence
 import numpy as np
 
 from ..contract import ComponentError
+from .watchdog import ARMED, RUNNING, halt
 
 _DOUBLE_P = POINTER(c_double)
 LOG_ENV = "TRIBOSIM_FMI_LOG"
@@ -152,7 +153,17 @@ class FmiModel:
     def _call(self, function: str, *args):
         """Call the C function ``function``; raise FmuError on a status worse than Warning."""
         fn = self._fns[function]
-        result = fn(*args)
+        if ARMED[0]:  # the FMU watchdog (components.fmi.watchdog) sees the call in progress
+            RUNNING.append((self, function))
+            try:
+                result = fn(*args)
+            finally:
+                try:
+                    RUNNING.pop()
+                except IndexError:  # the watchdog took the call over: it ends the process
+                    halt()
+        else:
+            result = fn(*args)
         if self._log is not None:
             self._log_call(function, fn, args, result)
         if fn.restype is c_int:
