@@ -1,0 +1,117 @@
+"""Isolation (issue 13 item 3): a batch member whose FMU segfaults or hangs fails alone, with 1
+worker and with 2, and the table says why; the FMU watchdog (``coupling.fmu_timeout_s``) ends a
+hung run with a clear error, exit 1, a summary.json and a readable results.h5.
+
+The faulty FMUs are the third-party FMI 2.0 test FMU built with a planted fault
+(:func:`tests.fmi2_point.build_point_fmu`): from a given time on, its ``fmi2DoStep`` writes
+through a null pointer or sleeps forever. The scenarios map it as the slider's wear law, as
+scenarios/laws/glass_external_fmu.toml does.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.cli import main
+from tests.fmi2_point import VARIABLE_MAP, build_point_fmu
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
+SHORT = ["mesh.level=0", "loading.t_end=1.6", "output.snapshots=[1.6]", "output.figures=false",
+         "output.vtu=false"]
+SEGFAULT_AT, HANG_AT = 0.3, 0.5  # s: the faulty FMUs' first bad communication point
+DT = 0.01  # s: glass.toml's time window
+
+
+def scenario_with(fmu: Path, folder: Path) -> Path:
+    """The glass pair with the slider's wear law from ``fmu`` (mapped by VARIABLE_MAP)."""
+    mapping = ", ".join(f'{k} = "{v}"' for k, v in VARIABLE_MAP.items())
+    path = folder / f"{fmu.stem}.toml"
+    path.write_text(f'include = "{SCENARIOS / "glass.toml"}"\n\n[wear.slider]\n'
+                    f'fmu = "{fmu}"\nparameters = {{}}\nvariable_map = {{ {mapping} }}\n')
+    return path
+
+
+@pytest.fixture(scope="module")
+def faulty(tmp_path_factory):
+    """Scenario files whose slider FMU segfaults (``segfault``) or hangs (``hang``)."""
+    folder = tmp_path_factory.mktemp("faulty_fmus")
+    return {"segfault": scenario_with(build_point_fmu(folder, fault="segfault",
+                                                      fault_at=SEGFAULT_AT), folder),
+            "hang": scenario_with(build_point_fmu(folder, fault="hang", fault_at=HANG_AT), folder)}
+
+
+def batch_file(tmp_path: Path, faulty: dict, timeout_s: float) -> Path:
+    """Four members: the glass pair (with a watchdog armed that must not fire), one whose FMU
+    segfaults, one whose FMU hangs (ended by batch.timeout_s) and the same hung FMU under the
+    FMU watchdog (its run ends itself, writing its summary)."""
+    runs = [("ok", SCENARIOS / "glass.toml", ["coupling.fmu_timeout_s=30.0"]),
+            ("segv", faulty["segfault"], []), ("hung", faulty["hang"], []),
+            ("watched", faulty["hang"], ["coupling.fmu_timeout_s=0.5"])]
+    entries = ",\n        ".join(f'{{ label = "{label}", scenario = "{path}", set = {json.dumps(s)} }}'
+                                 for label, path, s in runs)
+    path = tmp_path / "batch.toml"
+    path.write_text(f'[batch]\nruns = [{entries}]\nset = {json.dumps(SHORT)}\n'
+                    f'timeout_s = {timeout_s}\n')
+    return path
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_segfaulting_and_a_hung_member_fail_alone_and_the_table_says_why(
+        tmp_path, faulty, capsys, workers):
+    out = tmp_path / "out"
+    code = main(["batch", str(batch_file(tmp_path, faulty, 10)), "--out", str(out),
+                 "--workers", str(workers), "--quiet"])
+    assert code == 1
+    with open(out / "comparison.csv") as f:
+        rows = {row["run"]: row for row in csv.DictReader(f)}
+    assert rows["ok"]["status"] == "ok" and int(rows["ok"]["windows"]) == round(1.6 / DT)
+    assert (out / "ok" / "summary.json").is_file()
+    assert rows["segv"]["status"] == "failed"
+    assert rows["segv"]["error"] == "crashed: signal 11 (SIGSEGV)"
+    assert rows["hung"]["error"] == "timed out after 10 s"
+    assert not (out / "hung" / "summary.json").exists()  # killed: an incomplete folder
+    watched = rows["watched"]
+    assert watched["status"] == "failed" and watched["windows"] == str(round(HANG_AT / DT))
+    assert "fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s" in watched["error"]
+    md = (out / "comparison.md").read_text()
+    assert "| ok | ok |" in md
+    assert "- **segv failed**: crashed: signal 11 (SIGSEGV)" in md
+    assert "- **hung failed**: timed out after 10 s" in md
+    assert "- **watched failed**: wear FMU 'wear_slider'" in md
+    err = capsys.readouterr().err
+    assert "run segv failed: crashed: signal 11 (SIGSEGV)" in err
+    assert "Traceback" not in err
+
+
+def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
+    """One run, by the command line in its own process (the watchdog ends the process): exit 1,
+    a one-line error naming the FMU, the function and the key, no traceback; summary.json and
+    results.h5 (readable, every window before the hang) written."""
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "cosim.cli", "run", str(faulty["hang"]), "--out", str(out),
+           "--quiet", *[a for s in [*SHORT, "coupling.fmu_timeout_s=0.5"] for a in ("--set", s)]]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
+                          cwd=Path(__file__).resolve().parent.parent)
+    assert done.returncode == 1, done.stderr
+    windows = round(HANG_AT / DT)
+    assert done.stderr == (
+        f"tribosim: error: wear FMU 'wear_slider' ({faulty['hang'].parent / 'point_archard_hang.fmu'}"
+        "): fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s; the run was ended; "
+        f"results.h5 holds {windows} windows up to t = {HANG_AT:g} s\n")
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["windows"] == windows
+    assert summary["t_end_s"] == pytest.approx(HANG_AT, abs=1e-12)
+    with h5py.File(out / "results.h5", "r") as f:
+        t = f["windows/t"][:]
+        assert t.size == windows and t[-1] == pytest.approx(HANG_AT, abs=1e-12)
+        assert np.all(np.diff(t) > 0)
+        assert f["interface/slider/h"].shape[0] == windows
+        assert f["summary"].attrs["status"] == "failed"
