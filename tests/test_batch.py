@@ -58,20 +58,11 @@ def test_dask_local_cluster_gives_the_same_numbers_as_the_process_pool(tmp_path)
         assert (tmp_path / "pool" / name).stat().st_size > 500, name
 
 
-def test_a_failed_run_is_reported_and_the_others_complete(tmp_path, capsys, monkeypatch):
-    """A run that does not converge, and one whose task fails outright (here it raises instead
-    of running; a worker process that dies gives the same failed result), are reported."""
+def test_a_failed_run_is_reported_and_the_others_complete(tmp_path, capsys):
+    """A run that does not converge is reported, and the others complete, by the command line
+    with one worker (crashed and hung members: tests/test_isolation.py)."""
     from pathlib import Path
 
-    import cosim.batch
-
-    def execute(run, out):
-        if run.label == "glass":
-            raise RuntimeError("planted task failure")
-        return real(run, out)
-
-    real = cosim.batch.execute
-    monkeypatch.setattr(cosim.batch, "execute", execute)
     broken = (',\n        { label = "broken", scenario = "'
               + str(Path("scenarios/reference.toml").resolve())
               + '", set = ["coupling.max_iterations=1", "coupling.dt_min=0.01"] }')
@@ -80,14 +71,15 @@ def test_a_failed_run_is_reported_and_the_others_complete(tmp_path, capsys, monk
     assert code == 1
     err = capsys.readouterr().err
     assert "run broken-frequency0.5 failed" in err
-    assert "run glass-frequency0.5 failed: RuntimeError: planted task failure" in err
     md = (tmp_path / "out" / "comparison.md").read_text()
     assert "| reference-frequency0.5 | reference | 0.5 | ok |" in md
+    assert "| glass-frequency0.5 | glass | 0.5 | ok |" in md
     assert "**broken-frequency0.5 failed**" in md and "did not converge" in md
-    assert "| glass-frequency0.5 | glass | 0.5 | failed |" in md
 
 
 def test_bad_batch_files_name_the_key(tmp_path):
+    from pathlib import Path
+
     path = tmp_path / "b.toml"
     path.write_text('[batch]\nrunz = []\n')
     with pytest.raises(ScenarioError, match="batch.runz .*did you mean batch.runs"):
@@ -98,6 +90,11 @@ def test_bad_batch_files_name_the_key(tmp_path):
     path.write_text('[batch]\nruns = [{ label = "a", scenario = "nowhere.toml" }]\n')
     with pytest.raises(ScenarioError, match="no such scenario file"):
         load_batch(path)
+    runs = f'runs = [{{ label = "a", scenario = "{Path("scenarios/reference.toml").resolve()}" }}]'
+    for bad in ("-1.0", '"1 h"', "true", "inf"):
+        path.write_text(f"[batch]\ntimeout_s = {bad}\n{runs}\n")
+        with pytest.raises(ScenarioError, match=r"b.toml: batch.timeout_s = .* wall time per run"):
+            load_batch(path)
 
 
 def test_the_tables_show_each_run_s_warnings(tmp_path, monkeypatch):

@@ -55,8 +55,9 @@ def batch_file(tmp_path: Path, faulty: dict, timeout_s: float) -> Path:
     runs = [("ok", SCENARIOS / "glass.toml", ["coupling.fmu_timeout_s=30.0"]),
             ("segv", faulty["segfault"], []), ("hung", faulty["hang"], []),
             ("watched", faulty["hang"], ["coupling.fmu_timeout_s=0.5"])]
-    entries = ",\n        ".join(f'{{ label = "{label}", scenario = "{path}", set = {json.dumps(s)} }}'
-                                 for label, path, s in runs)
+    entries = ",\n        ".join(
+        f'{{ label = "{label}", scenario = "{path}", set = {json.dumps(s)} }}'
+        for label, path, s in runs)
     path = tmp_path / "batch.toml"
     path.write_text(f'[batch]\nruns = [{entries}]\nset = {json.dumps(SHORT)}\n'
                     f'timeout_s = {timeout_s}\n')
@@ -101,10 +102,9 @@ def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
                           cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 1, done.stderr
-    windows = round(HANG_AT / DT)
+    windows, fmu = round(HANG_AT / DT), faulty["hang"].parent / "point_archard_hang.fmu"
     assert done.stderr == (
-        f"tribosim: error: wear FMU 'wear_slider' ({faulty['hang'].parent / 'point_archard_hang.fmu'}"
-        "): fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s; the run was ended; "
+        f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s; the run was ended; "
         f"results.h5 holds {windows} windows up to t = {HANG_AT:g} s\n")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["windows"] == windows
