@@ -210,15 +210,18 @@ def test_a_real_guard_failure_is_a_classified_outcome_not_a_traceback(tmp_path):
     assert any("Y(T) <= Y_floor" in g for g in guards), guards
 
 
+def planted_execute_case(case, scenario_path, out_root, budget_s):
+    """common.execute_case for the test below: case "bad" raises (top level: it runs in a worker
+    process)."""
+    if case.name == "bad":
+        raise RuntimeError("planted task failure")
+    return {"case": {"name": case.name}, "summary": {"status": "ok"}, "hist": {}}
+
+
 def test_a_case_whose_task_fails_is_a_failed_run_and_the_others_complete(monkeypatch, tmp_path):
     """The executor's failed result (a task that raised, or whose worker process died) becomes
     the case's failed summary; the study goes on."""
-    def execute_case(case, scenario_path, out_root, budget_s):
-        if case.name == "bad":
-            raise RuntimeError("planted task failure")
-        return {"case": {"name": case.name}, "summary": {"status": "ok"}, "hist": {}}
-
-    monkeypatch.setattr(common, "execute_case", execute_case)
+    monkeypatch.setattr(common, "execute_case", planted_execute_case)
     cases = [Case(name, ("test",), "explicit", 0.01, 1e-6, 0, 1.6) for name in ("bad", "good")]
     seen = []
     results = common.run_cases(cases, SCENARIO, tmp_path, workers=1, budget_s=60.0,
