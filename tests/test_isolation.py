@@ -26,8 +26,10 @@ from tests.fmi2_point import VARIABLE_MAP, build_point_fmu
 SCENARIOS = Path(__file__).resolve().parent.parent / "scenarios"
 SHORT = ["mesh.level=0", "loading.t_end=1.6", "output.snapshots=[1.6]", "output.figures=false",
          "output.vtu=false"]
-SEGFAULT_AT, HANG_AT = 0.3, 0.5  # s: the faulty FMUs' first bad communication point
+SEGFAULT_AT, HANG_AT = 0.3, 0.555  # s: the faulty FMUs' first bad communication point
 DT = 0.01  # s: glass.toml's time window
+#: the windows before the hang: 50 written by the recorder's own flush, 6 only by the watchdog's
+HUNG_WINDOWS = 56
 
 
 def scenario_with(fmu: Path, folder: Path) -> Path:
@@ -80,7 +82,7 @@ def test_a_segfaulting_and_a_hung_member_fail_alone_and_the_table_says_why(
     assert rows["hung"]["error"] == "timed out after 10 s"
     assert not (out / "hung" / "summary.json").exists()  # killed: an incomplete folder
     watched = rows["watched"]
-    assert watched["status"] == "failed" and watched["windows"] == str(round(HANG_AT / DT))
+    assert watched["status"] == "failed" and watched["windows"] == str(HUNG_WINDOWS)
     assert "fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s" in watched["error"]
     md = (out / "comparison.md").read_text()
     assert "| ok | ok |" in md
@@ -99,19 +101,19 @@ def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cosim.cli", "run", str(faulty["hang"]), "--out", str(out),
            "--quiet", *[a for s in [*SHORT, "coupling.fmu_timeout_s=0.5"] for a in ("--set", s)]]
-    done = subprocess.run(cmd, capture_output=True, text=True, timeout=120,
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60,
                           cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 1, done.stderr
-    windows, fmu = round(HANG_AT / DT), faulty["hang"].parent / "point_archard_hang.fmu"
+    windows, fmu = HUNG_WINDOWS, faulty["hang"].parent / "point_archard_hang.fmu"
     assert done.stderr == (
         f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s; the run was ended; "
-        f"results.h5 holds {windows} windows up to t = {HANG_AT:g} s\n")
+        f"results.h5 holds {windows} windows up to t = {windows * DT:g} s\n")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["windows"] == windows
-    assert summary["t_end_s"] == pytest.approx(HANG_AT, abs=1e-12)
+    assert summary["t_end_s"] == pytest.approx(windows * DT, abs=1e-12)
     with h5py.File(out / "results.h5", "r") as f:
         t = f["windows/t"][:]
-        assert t.size == windows and t[-1] == pytest.approx(HANG_AT, abs=1e-12)
+        assert t.size == windows and t[-1] == pytest.approx(windows * DT, abs=1e-12)
         assert np.all(np.diff(t) > 0)
         assert f["interface/slider/h"].shape[0] == windows
         assert f["summary"].attrs["status"] == "failed"
