@@ -8,7 +8,8 @@ description = "..."                       # free text
 runs = [{ label = "reference", scenario = "reference.toml" },   # paths relative to this file
         { label = "glass", scenario = "glass.toml", set = ["mesh.level=0"] }]
 set = ["mesh.level=1"]                    # overrides for every run (dotted key = TOML value)
-timeout_s = 3600                          # s, wall time per run (0 or absent: no limit)
+timeout_s = 3600                          # s, wall time per run (0 or absent: no limit),
+                                          # from when the run is handed to its process
 [batch.sweep]
 "loading.frequency" = [0.3, 0.4, 0.5]     # every run at every value (product over keys)
 ```

@@ -10,7 +10,8 @@ return further tasks, which join the queue (e.g. a study that adds runs once oth
   process runs one task at a time and is reused for the next, so that a process that dies (a
   segfault in an FMU, a kill) takes exactly its own task with it: that task's result is failed,
   the process is replaced, and the other tasks go on. A task that runs longer than
-  ``timeout_s`` (s, wall time; 0: no limit) has its process killed and replaced;
+  ``timeout_s`` (s, wall time from when it is sent to its process, so the first task of a new
+  process includes its start, about a second; 0: no limit) has its process killed and replaced;
 - ``scheduler`` (a Dask distributed address, ``tcp://HOST:PORT``): on that cluster, each task
   in a child process of the Dask worker (:func:`_isolated`), so that a task that crashes or
   runs past ``timeout_s`` (then killed) fails alone and the Dask workers live on. A task whose
@@ -43,7 +44,7 @@ from typing import Any
 
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 CRASHED = "crashed: "  # the beginning of the error of a task whose process died
-EXIT_WAIT_S = 5.0  # how long a worker process that closed its pipe is given to end
+EXIT_WAIT_S = 5.0  # how long a worker process whose pipe was closed is given to end (s)
 
 
 @dataclass(frozen=True)
@@ -96,7 +97,14 @@ def _text(exc: BaseException) -> str:
 
 def _serve(conn) -> None:
     """The loop of a worker process: run each task received on ``conn``, send back
-    ``(value, error)``; end when the pipe closes."""
+    ``(value, error)``; end when the pipe closes, or quietly on Ctrl-C (the caller sees it)."""
+    try:
+        _serve_tasks(conn)
+    except KeyboardInterrupt:
+        pass
+
+
+def _serve_tasks(conn) -> None:
     while True:
         try:
             task = conn.recv()
@@ -197,11 +205,9 @@ def _on_processes(queue: deque, on_done: Callback, workers: int, timeout_s: floa
                 if worker.process.exitcode is None:
                     idle.append(worker)
                 queue.extend(on_done(result) or ())
-    finally:
-        for worker in idle:
+    finally:  # busy workers only after an exception (Ctrl-C): given EXIT_WAIT_S to end
+        for worker in idle + busy:
             worker.close()
-        for worker in busy:
-            worker.close(kill=True)
 
 
 def _on_dask(queue: deque, on_done: Callback, scheduler: str, timeout_s: float) -> None:
