@@ -8,7 +8,9 @@ Python while the main thread is stuck in the FMU. :func:`watch` arms the watchdo
 C call in progress. Every C call of :class:`~components.fmi.adapter.FmiModel` goes through
 :meth:`FmiModel._call <components.fmi.adapter.FmiModel._call>`, which puts a ticket
 ``(model, function)`` into :data:`RUNNING` before the call and takes it out after (a list
-append and pop, about 0.1 us with a watchdog armed; one test of :data:`ARMED` when none is).
+append and pop: with a watchdog armed, a ``do_step`` of the 7-point FMI 2.0 test FMU, 14 C calls,
+took 50 us instead of 40 us, about 0.7 us more per call, best of 6 on a loaded 2-core machine;
+with none armed, one test of :data:`ARMED` per call).
 When the same ticket has been there for ``limit_s`` (the call has run between ``limit_s`` and
 ``1.25 limit_s``), the thread takes it out itself: ``list.pop`` is atomic, so exactly one of
 the two threads gets the ticket. If the main thread gets it, the call returned and the run goes
