@@ -120,7 +120,7 @@ def _serve_tasks(conn) -> None:
             conn.send((None, f"the result cannot be sent back: {_text(exc)}"))
 
 
-def death(exitcode: int | None) -> str:
+def _death(exitcode: int | None) -> str:
     """The error of a task whose process ended with ``exitcode`` (negative: the signal)."""
     if exitcode is not None and exitcode < 0:
         try:
@@ -155,7 +155,7 @@ class _Worker:
                 value, error = self.conn.recv()
             except (EOFError, OSError):  # the process died
                 self.close()
-                return Result(self.task, error=death(self.process.exitcode))
+                return Result(self.task, error=_death(self.process.exitcode))
             task, self.task = self.task, None
             return Result(task, value, error)
         if time.monotonic() >= self.deadline:
@@ -183,6 +183,9 @@ def _on_processes(queue: deque, on_done: Callback, workers: int, timeout_s: floa
     try:
         while queue or busy:
             while queue and (idle or len(busy) < workers):
+                if idle and not idle[-1].process.is_alive():  # ended between two tasks
+                    idle.pop().close()
+                    continue
                 worker, task = idle.pop() if idle else _Worker(context), queue.popleft()
                 try:
                     worker.submit(task, timeout_s)
@@ -251,7 +254,7 @@ def _isolated(task: Task, timeout_s: float) -> tuple[Any, str]:
             child.wait()
             return None, f"timed out after {timeout_s:g} s"
         if child.returncode != 0 or not out.is_file():
-            return None, death(child.returncode)
+            return None, _death(child.returncode)
         return pickle.loads(out.read_bytes())
 
 
