@@ -16,11 +16,12 @@ validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys 
 acceleration, rollback, recording, figures).
 
 With ``coupling.fmu_timeout_s`` > 0 the FMU watchdog (:mod:`components.fmi.watchdog`) watches
-the run: an FMU call that does not return within it ends the process (exit 1) after
-:func:`_end_hung_run` has flushed and closed ``results.h5`` (every accepted window) and written
-a ``summary.json`` with ``status = "failed"``, the error, and what the master had recorded
-(``windows``, ``rejected_windows``, ``t_end_s``, ``components``, ``warnings``, ``wall_time_s``,
-``timings_s``; no wear or audit values: the fields were mid-window).
+the run from the scene's build to the components' termination: an FMU call that does not
+return within it ends the process (exit 1) after :func:`_end_hung_run` has flushed and closed
+``results.h5`` (every accepted window) and written a ``summary.json`` with ``status =
+"failed"``, the error, and what the master had recorded (``windows``, ``rejected_windows``,
+``t_end_s``, ``components``, ``warnings``, ``wall_time_s``, ``timings_s``; no wear or audit
+values: the fields were mid-window).
 """
 
 from __future__ import annotations
@@ -53,11 +54,16 @@ def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = Fals
     ``status = "failed"``, then raises.
     """
     with claim(out, overwrite):  # refuses "" before it becomes "."
-        return _run(scenario, Path(out), observers)
+        run = {"out": Path(out), "started": time.perf_counter()}  # for the FMU watchdog
+        with watch(scenario.get("coupling.fmu_timeout_s"), lambda message: _end_hung_run(
+                message, **run), "coupling.fmu_timeout_s"):
+            return _run(scenario, Path(out), observers, run)
 
 
-def _run(scenario, out: Path, observers) -> dict:
-    started = time.perf_counter()
+def _run(scenario, out: Path, observers, run: dict) -> dict:
+    """The run; ``run`` gets the scene, recorder and master as they are made (for
+    :func:`_end_hung_run`)."""
+    started = run["started"]
     scene = build_scene(scenario)
     setup_s = time.perf_counter() - started
     recorder = Recorder(scene, out / "results.h5")
@@ -67,31 +73,27 @@ def _run(scenario, out: Path, observers) -> dict:
     except ValueError:  # e.g. a component without rollback in an iterative scheme
         scene.terminate()
         raise
+    run.update(scene=scene, recorder=recorder, master=master, setup_s=setup_s)
     error, write_failed, end, jumps = None, False, None, None
-
-    def hung(message: str) -> str:
-        return _end_hung_run(scene, master, recorder, out, message, started, setup_s)
-
-    with watch(scenario.get("coupling.fmu_timeout_s"), hung, "coupling.fmu_timeout_s"):
+    try:
         try:
+            if scenario.get("cycle_jump.enabled"):
+                jumps = CycleJumps(scene, master, recorder)
+                jumps.run()
+            else:
+                master.run(0.0, end_time(scenario.get))
+        except CouplingError as exc:
+            error = str(exc)
+        except OutputWriteError as exc:
+            error, write_failed = str(exc), True
+        if not write_failed:
             try:
-                if scenario.get("cycle_jump.enabled"):
-                    jumps = CycleJumps(scene, master, recorder)
-                    jumps.run()
-                else:
-                    master.run(0.0, end_time(scenario.get))
-            except CouplingError as exc:
-                error = str(exc)
+                recorder.flush()
             except OutputWriteError as exc:
                 error, write_failed = str(exc), True
-            if not write_failed:
-                try:
-                    recorder.flush()
-                except OutputWriteError as exc:
-                    error, write_failed = str(exc), True
-            end = recorder.state_fields() if master.windows else None
-        finally:
-            scene.terminate()
+        end = recorder.state_fields() if master.windows else None
+    finally:
+        scene.terminate()
     summary = summarize(scene, master, recorder, error, end, jumps.summary() if jumps else None)
     summary["timings_s"] = {"setup": setup_s, **master.timings}
     recorder.close(flush=not write_failed)
@@ -130,23 +132,28 @@ def _run(scenario, out: Path, observers) -> dict:
     return summary
 
 
-def _end_hung_run(scene, master, recorder, out: Path, message: str, started: float,
-                  setup_s: float) -> str:
+def _end_hung_run(message: str, out: Path, started: float, scene=None, recorder=None,
+                  master=None, setup_s: float = 0.0) -> str:
     """The FMU watchdog's end of a run (on the watchdog's thread, while the main thread is
     stuck in an FMU call it will not come back from: see :mod:`components.fmi.watchdog` for
-    why the recorder's h5py file may be used here): flush and close ``results.h5``, write
-    ``summary.json`` (status "failed"); returns the error, with what the file holds."""
-    last = master.windows[-1] if master.windows else None
-    summary = {"status": "failed", "error": message, "windows": len(master.windows),
-               "rejected_windows": master.rejected,
-               "t_end_s": last.t + last.dt if last else 0.0,
-               "components": scene.components, "warnings": list(scene.scenario.warnings),
+    why the recorder's h5py file may be used here): flush and close ``results.h5`` (if the run
+    got as far as opening it), write ``summary.json`` (status "failed"); returns the error,
+    with what ``results.h5`` holds. ``scene``, ``recorder``, ``master``: None while the scene
+    is built."""
+    message += "; the run was ended"
+    windows = master.windows if master is not None else []
+    summary = {"status": "failed", "error": message, "windows": len(windows),
+               "rejected_windows": master.rejected if master is not None else 0,
+               "t_end_s": windows[-1].t + windows[-1].dt if windows else 0.0,
+               "components": scene.components if scene is not None else [],
+               "warnings": list(scene.scenario.warnings) if scene is not None else [],
                "wall_time_s": time.perf_counter() - started,
-               "timings_s": {"setup": setup_s, **master.timings}}
+               "timings_s": {"setup": setup_s, **(master.timings if master is not None else {})}}
     try:
-        recorder.close()  # flushes the buffered windows first
-        summary["error"] = f"{message}; {recorder.path.name} holds {recorder.holds()}"
-        write_summary(recorder.path, summary)
+        if recorder is not None and recorder.path.exists():
+            recorder.close()  # flushes the buffered windows first
+            summary["error"] = f"{message}; {recorder.path.name} holds {recorder.holds()}"
+            write_summary(recorder.path, summary)
     finally:
         write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary["error"]

@@ -3,7 +3,9 @@
 Beyond the schema (:func:`cosim.scenario.load_scenario`), every wear FMU the scene would
 create is loaded once with one interface point, so a missing file, a parameter the FMU does
 not have, or a ``variable_map`` entry naming a variable it lacks is reported before any run,
-as a ScenarioError naming the file and the key.
+as a ScenarioError naming the file and the key. With ``coupling.fmu_timeout_s`` the FMU
+watchdog (:mod:`components.fmi.watchdog`) watches these calls too: one that hangs ends the
+process with exit code 1 and an error naming the FMU and the function.
 """
 
 from __future__ import annotations
@@ -35,16 +37,21 @@ def check_wear_fmus(scenario) -> None:
     from components import registry
     from components.contract import ComponentError
 
+    from components.fmi.watchdog import watch
+
     cls = registry.lookup("wear", scenario.get("components.wear"))
     ctx = BuildContext(scenario, {}, {})
-    for site in wear_sites(scenario):
-        fmu = scenario.get(f"wear.{site.table}.fmu")
-        try:
-            comp = cls.from_scenario(ctx, site)
-        except ComponentError as exc:
-            raise ScenarioError(f"{scenario.path}: wear.{site.table} (fmu = {fmu!r}): {exc}") \
-                from None
-        comp.terminate()
+    # an FMU call past coupling.fmu_timeout_s ends the process (exit 1) with the FMU named
+    with watch(scenario.get("coupling.fmu_timeout_s"), lambda message: None,
+               "coupling.fmu_timeout_s"):
+        for site in wear_sites(scenario):
+            fmu = scenario.get(f"wear.{site.table}.fmu")
+            try:
+                comp = cls.from_scenario(ctx, site)
+            except ComponentError as exc:
+                raise ScenarioError(f"{scenario.path}: wear.{site.table} (fmu = {fmu!r}): "
+                                    f"{exc}") from None
+            comp.terminate()
 
 
 def validate_file(path: str | Path, overrides=()) -> str:

@@ -21,8 +21,9 @@ SOURCE = DATA / "point_archard_fmi2.c"
 MODEL_DESCRIPTION = DATA / "point_archard_fmi2.xml"
 MODEL_IDENTIFIER = "point_archard"
 CFLAGS = ["-std=c11", "-O2", "-fPIC", "-shared", "-Wall"]
-#: the faults a test FMU can be built with -> the C macros that plant them
-FAULTS = {"segfault": [], "hang": ["-DFAULT_HANG"]}
+#: the faults a test FMU can be built with -> the C macros that plant them ({at}: fault_at)
+FAULTS = {"segfault": ["-DFAULT_AT={at}"], "hang": ["-DFAULT_AT={at}", "-DFAULT_HANG"],
+          "hang_instantiate": ["-DFAULT_INSTANTIATE", "-DFAULT_HANG"]}
 
 #: Our field names -> the test FMU's variable names.
 VARIABLE_MAP = {"p": "contact_pressure", "v": "slip_velocity", "mu": "friction",
@@ -40,7 +41,8 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True, fault: st
     ``state_access=False`` packs ``point_archard_no_state.fmu`` instead, whose model description
     declares ``canGetAndSetFMUstate="false"`` (the binary keeps the functions). ``fault``
     (a key of :data:`FAULTS`) packs ``point_archard_<fault>.fmu``, whose ``fmi2DoStep`` from
-    the communication point ``fault_at`` (s) on segfaults or hangs.
+    the communication point ``fault_at`` (s) on segfaults or hangs, or whose
+    ``fmi2Instantiate`` hangs.
     """
     import fmpy
 
@@ -55,7 +57,7 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True, fault: st
     defines = []
     if fault is not None:
         variant += f"_{fault}"
-        defines = [f"-DFAULT_AT={fault_at!r}", *FAULTS[fault]]
+        defines = [flag.format(at=repr(fault_at)) for flag in FAULTS[fault]]
     lib = tmp_dir / f"point_archard{variant}_build" / lib_rel
     lib.parent.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"

@@ -43,11 +43,12 @@ def scenario_with(fmu: Path, folder: Path) -> Path:
 
 @pytest.fixture(scope="module")
 def faulty(tmp_path_factory):
-    """Scenario files whose slider FMU segfaults (``segfault``) or hangs (``hang``)."""
+    """Scenario files whose slider FMU segfaults (``segfault``) or hangs (``hang``) in
+    fmi2DoStep, or hangs in fmi2Instantiate (``hang_instantiate``)."""
     folder = tmp_path_factory.mktemp("faulty_fmus")
-    return {"segfault": scenario_with(build_point_fmu(folder, fault="segfault",
-                                                      fault_at=SEGFAULT_AT), folder),
-            "hang": scenario_with(build_point_fmu(folder, fault="hang", fault_at=HANG_AT), folder)}
+    at = {"segfault": SEGFAULT_AT, "hang": HANG_AT, "hang_instantiate": 0.0}
+    return {fault: scenario_with(build_point_fmu(folder, fault=fault, fault_at=t), folder)
+            for fault, t in at.items()}
 
 
 def batch_file(tmp_path: Path, faulty: dict, timeout_s: float) -> Path:
@@ -117,3 +118,32 @@ def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
         assert np.all(np.diff(t) > 0)
         assert f["interface/slider/h"].shape[0] == windows
         assert f["summary"].attrs["status"] == "failed"
+
+
+def test_the_fmu_watchdog_ends_a_hang_while_the_fmus_are_made(tmp_path, faulty):
+    """An FMU that hangs in fmi2Instantiate: ``tribosim run`` ends in its check of the wear FMUs
+    (before the run folder is made); a run started without that check ends while the scene is
+    built, with a summary.json and no results.h5."""
+    root = Path(__file__).resolve().parent.parent
+    path = faulty["hang_instantiate"]
+    fmu = path.parent / "point_archard_hang_instantiate.fmu"
+    sets = [*SHORT, "coupling.fmu_timeout_s=0.5"]
+    cmd = [sys.executable, "-m", "cosim.cli", "run", str(path), "--out", str(tmp_path / "cli"),
+           "--quiet", *[a for s in sets for a in ("--set", s)]]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=root)
+    assert done.returncode == 1, done.stderr
+    assert done.stderr == (f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2Instantiate "
+                           "did not return within coupling.fmu_timeout_s = 0.5 s\n")
+    assert not (tmp_path / "cli").exists()
+    out = tmp_path / "api"
+    code = ("import sys; from cosim.run import run_scenario; from cosim.scenario import "
+            "load_scenario; run_scenario(load_scenario(sys.argv[1], sys.argv[3:]), sys.argv[2])")
+    done = subprocess.run([sys.executable, "-c", code, str(path), str(out), *sets],
+                          capture_output=True, text=True, timeout=60, cwd=root)
+    assert done.returncode == 1, done.stderr
+    assert "fmi2Instantiate did not return within coupling.fmu_timeout_s = 0.5 s; the run was " \
+           "ended" in done.stderr and "Traceback" not in done.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["windows"] == 0
+    assert summary["error"].endswith("the run was ended")
+    assert not (out / "results.h5").exists()

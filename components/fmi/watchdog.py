@@ -96,8 +96,7 @@ def _watch(limit_s: float, on_timeout: Callable[[str], str | None], what: str,
             seen = None
             continue
         model, function = ticket
-        message = str(model.error(f"{function} did not return within {what} = {limit_s:g} s; "
-                                  "the run was ended"))
+        message = str(model.error(f"{function} did not return within {what} = {limit_s:g} s"))
         try:
             message = on_timeout(message) or message
         except BaseException as exc:  # noqa: BLE001 -- the process ends regardless

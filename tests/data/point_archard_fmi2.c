@@ -8,15 +8,17 @@
  * might export), so that the component's variable map is exercised.
  * fmi2DoStep integrates wear_depth += wear_rate * dt, the inputs held.
  * Built with -DFAULT_AT=<t> (tests/fmi2_point.py, fault=...), fmi2DoStep from a communication
- * point >= t s segfaults (a write through a null pointer), or with -DFAULT_HANG never returns.
+ * point >= t s segfaults (a write through a null pointer), or with -DFAULT_HANG never returns;
+ * with -DFAULT_INSTANTIATE, fmi2Instantiate does.
  *
  * Value references (see point_archard_fmi2.xml, which shares GUID):
  *   0 contact_pressure (Pa)  1 slip_velocity (m/s)  2 friction (1)  3 temperature (K)
  *   4 wear_depth (m)         5 wear_rate (m/s)      6..15 the parameters
  */
-#ifdef FAULT_AT
+#if defined(FAULT_AT) || defined(FAULT_INSTANTIATE)
 #define _POSIX_C_SOURCE 200809L /* sleep */
 #include <unistd.h>
+#define FAULTY
 #endif
 #include <math.h>
 #include <stdarg.h>
@@ -67,6 +69,17 @@ static void logmsg(Inst *c, fmi2Status st, const char *cat, const char *fmt, ...
                           return fmi2Error; } while (0)
 #define INST(comp) Inst *c = (Inst *)(comp); if (!c) return fmi2Error
 
+#ifdef FAULTY
+static void fault(void)
+{
+#ifdef FAULT_HANG
+    for (;;) sleep(1);
+#else
+    *(volatile int *)0 = 1;
+#endif
+}
+#endif
+
 /* The wear rate at the current inputs into x[HDOT]. */
 static fmi2Status update_rate(Inst *c)
 {
@@ -107,6 +120,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean loggingOn)
 {
     (void)fmuResourceLocation; (void)visible;
+#ifdef FAULT_INSTANTIATE
+    fault();
+#endif
     Inst tmp = {0};
     if (functions) tmp.cb = *functions;
     snprintf(tmp.name, sizeof tmp.name, "%s", instanceName ? instanceName : "point_archard");
@@ -273,17 +289,6 @@ fmi2Status fmi2CancelStep(fmi2Component comp)
 }
 
 /* ------------------------------------------------------ co-simulation */
-
-#ifdef FAULT_AT
-static void fault(void)
-{
-#ifdef FAULT_HANG
-    for (;;) sleep(1);
-#else
-    *(volatile int *)0 = 1;
-#endif
-}
-#endif
 
 fmi2Status fmi2DoStep(fmi2Component comp, fmi2Real currentCommunicationPoint,
                       fmi2Real communicationStepSize, fmi2Boolean noSetFMUStatePriorToCurrentPoint)
