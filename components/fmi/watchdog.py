@@ -8,9 +8,9 @@ Python while the main thread is stuck in the FMU. :func:`watch` arms the watchdo
 C call in progress. Every C call of :class:`~components.fmi.adapter.FmiModel` goes through
 :meth:`FmiModel._call <components.fmi.adapter.FmiModel._call>`, which puts a ticket
 ``(model, function)`` into :data:`RUNNING` before the call and takes it out after (a list
-append and pop: with a watchdog armed, a ``do_step`` of the 7-point FMI 2.0 test FMU, 14 C calls,
-took 50 us instead of 40 us, about 0.7 us more per call, best of 6 on a loaded 2-core machine;
-with none armed, one test of :data:`ARMED` per call).
+append and pop: with a watchdog armed, a ``do_step`` of the 7-point FMI 2.0 test FMU, 14 C
+calls, took 50 us instead of 40 us, about 0.7 us more per call, best of 6 on a loaded 2-core
+machine; with none armed, one test of :data:`ARMED` per call).
 When the same ticket has been there for ``limit_s`` (the call has run between ``limit_s`` and
 ``1.25 limit_s``), the thread takes it out itself: ``list.pop`` is atomic, so exactly one of
 the two threads gets the ticket. If the main thread gets it, the call returned and the run goes
@@ -24,7 +24,8 @@ What ``on_timeout`` may touch: the watchdog takes a ticket only while one is in
 :data:`RUNNING`, i.e. while the main thread is between the append and the pop of
 ``FmiModel._call`` -- inside the C call, or in the few lines of ``_call`` around it, never
 inside h5py or a component's Python code; from then on the main thread runs no other Python
-(it stays in C, or returns into :func:`halt`). So ``on_timeout`` may use what the main thread
+(it stays in C, or returns into :func:`halt`) but the FMU's logger callback, which only appends
+to the model's message list. So ``on_timeout`` may use what the main thread
 left between two operations (write and close an open h5py file, read the master's records) --
 but must not call into an FMU (the hung call may hold its library's state) nor terminate the
 components. One race is benign: if the call the watchdog saw returns, and the next begins,
