@@ -107,7 +107,8 @@ def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
     assert done.returncode == 1, done.stderr
     windows, fmu = HUNG_WINDOWS, faulty["hang"].parent / "point_archard_hang.fmu"
     assert done.stderr == (
-        f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2DoStep did not return within coupling.fmu_timeout_s = 0.5 s; the run was ended; "
+        f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2DoStep did not return within "
+        "coupling.fmu_timeout_s = 0.5 s; the run was ended; "
         f"results.h5 holds {windows} windows up to t = {windows * DT:g} s\n")
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["windows"] == windows
