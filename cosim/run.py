@@ -14,6 +14,14 @@ validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys 
 :mod:`cosim.tribometer` (``normal_control``, ``motion``, ``cycles_reached``,
 ``cycles_simulated``, ``duty_ratio``, ``cycle_jump``), ``timings_s`` (set-up, each component,
 acceleration, rollback, recording, figures).
+
+With ``coupling.fmu_timeout_s`` > 0 the FMU watchdog (:mod:`components.fmi.watchdog`) watches
+the run from the scene's build to the components' termination: an FMU call that does not
+return within it ends the process (exit 1) after :func:`_end_hung_run` has flushed and closed
+``results.h5`` (every accepted window) and written a ``summary.json`` with ``status =
+"failed"``, the error, and what the master had recorded (``windows``, ``rejected_windows``,
+``t_end_s``, ``components``, ``warnings``, ``wall_time_s``, ``timings_s``; no wear or audit
+values: the fields were mid-window).
 """
 
 from __future__ import annotations
@@ -24,6 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
+from components.fmi.watchdog import watch
 from components.kinematics import end_time
 
 from . import validity
@@ -45,11 +54,16 @@ def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = Fals
     ``status = "failed"``, then raises.
     """
     with claim(out, overwrite):  # refuses "" before it becomes "."
-        return _run(scenario, Path(out), observers)
+        run = {"out": Path(out), "started": time.perf_counter()}  # for the FMU watchdog
+        with watch(scenario.get("coupling.fmu_timeout_s"), lambda message: _end_hung_run(
+                message, **run), "coupling.fmu_timeout_s"):
+            return _run(scenario, Path(out), observers, run)
 
 
-def _run(scenario, out: Path, observers) -> dict:
-    started = time.perf_counter()
+def _run(scenario, out: Path, observers, run: dict) -> dict:
+    """The run; ``run`` gets the scene, recorder and master as they are made (for
+    :func:`_end_hung_run`)."""
+    started = run["started"]
     scene = build_scene(scenario)
     setup_s = time.perf_counter() - started
     recorder = Recorder(scene, out / "results.h5")
@@ -59,6 +73,7 @@ def _run(scenario, out: Path, observers) -> dict:
     except ValueError:  # e.g. a component without rollback in an iterative scheme
         scene.terminate()
         raise
+    run.update(scene=scene, recorder=recorder, master=master, setup_s=setup_s)
     error, write_failed, end, jumps = None, False, None, None
     try:
         try:
@@ -115,6 +130,33 @@ def _run(scenario, out: Path, observers) -> dict:
     if error is not None:
         raise CouplingError(error)
     return summary
+
+
+def _end_hung_run(message: str, out: Path, started: float, scene=None, recorder=None,
+                  master=None, setup_s: float = 0.0) -> str:
+    """The FMU watchdog's end of a run (on the watchdog's thread, while the main thread is
+    stuck in an FMU call it will not come back from: see :mod:`components.fmi.watchdog` for
+    why the recorder's h5py file may be used here): flush and close ``results.h5`` (if the run
+    got as far as opening it), write ``summary.json`` (status "failed"); returns the error,
+    with what ``results.h5`` holds. ``scene``, ``recorder``, ``master``: None while the scene
+    is built."""
+    message += "; the run was ended"
+    windows = master.windows if master is not None else []
+    summary = {"status": "failed", "error": message, "windows": len(windows),
+               "rejected_windows": master.rejected if master is not None else 0,
+               "t_end_s": windows[-1].t + windows[-1].dt if windows else 0.0,
+               "components": scene.components if scene is not None else [],
+               "warnings": list(scene.scenario.warnings) if scene is not None else [],
+               "wall_time_s": time.perf_counter() - started,
+               "timings_s": {"setup": setup_s, **(master.timings if master is not None else {})}}
+    try:
+        if recorder is not None and recorder.path.exists():
+            recorder.close()  # flushes the buffered windows first
+            summary["error"] = f"{message}; {recorder.path.name} holds {recorder.holds()}"
+            write_summary(recorder.path, summary)
+    finally:
+        write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    return summary["error"]
 
 
 def summarize(scene, master, recorder, error, end=None, jumps: dict | None = None) -> dict:

@@ -5,7 +5,9 @@ create is loaded once with one interface point, so a missing file, a parameter t
 not have, a ``variable_map`` entry naming a variable it lacks or a unit of the wrong dimension
 (:mod:`components.fmi.units`) is reported before any run, as a ScenarioError naming the file and
 the key. A valid scenario is described with one line per body region (the law and FMU it uses)
-and a note per converted or undeclared unit.
+and a note per converted or undeclared unit. With ``coupling.fmu_timeout_s`` the FMU watchdog
+(:mod:`components.fmi.watchdog`) watches these calls too: one that hangs ends the process with
+exit code 1 and an error naming the FMU and the function.
 """
 
 from __future__ import annotations
@@ -44,22 +46,27 @@ def check_wear_fmus(scenario) -> list[tuple[str, str, list[str]]]:
     from components import registry
     from components.contract import ComponentError
 
+    from components.fmi.watchdog import watch
+
     g = scenario.get
     cls = registry.lookup("wear", g("components.wear"))
     ctx = BuildContext(scenario, {}, {})
     built = {}
-    for site in wear_sites(scenario):
-        fmu = g(f"wear.{site.table}.fmu")
-        try:
-            comp = cls.from_scenario(ctx, site)
-        except ComponentError as exc:
-            raise ScenarioError(f"{scenario.path}: wear.{site.table} (fmu = {fmu!r}): {exc}") \
-                from None
-        describe = getattr(comp, "describe", None)
-        built[site.table] = (f"wear.{site.table}: "
-                             + (describe() if describe else f"kind {cls.kind!r}, fmu = {fmu!r}"),
-                             [f"wear.{site.table}: {n}" for n in getattr(comp, "mapping", list)()])
-        comp.terminate()
+    # an FMU call past coupling.fmu_timeout_s ends the process (exit 1) with the FMU named
+    with watch(g("coupling.fmu_timeout_s"), lambda message: None, "coupling.fmu_timeout_s"):
+        for site in wear_sites(scenario):
+            fmu = g(f"wear.{site.table}.fmu")
+            try:
+                comp = cls.from_scenario(ctx, site)
+            except ComponentError as exc:
+                raise ScenarioError(f"{scenario.path}: wear.{site.table} (fmu = {fmu!r}): "
+                                    f"{exc}") from None
+            describe = getattr(comp, "describe", None)
+            law = describe() if describe else f"kind {cls.kind!r}, fmu = {fmu!r}"
+            notes = getattr(comp, "mapping", list)()
+            built[site.table] = (f"wear.{site.table}: {law}",
+                                 [f"wear.{site.table}: {n}" for n in notes])
+            comp.terminate()
     tables = ["slider", "base", "glass"] if g("physics.glass") else ["slider", "base"]
     off = {"slider": "physics.slider_wear"}
     return [(REGIONS[t], *built.get(t, (f"no wear ({off.get(t, 'physics.base_wear')} = false)",

@@ -10,7 +10,9 @@ variable map to drive it.
 Variants for the unit checks: ``engineering_units=True`` compiles the binary
 with ``-DENGINEERING_UNITS`` (its interface in MPa, mm/s, degC, um, um/s) and
 declares those units in the XML (:data:`ENGINEERING_UNITS`); ``units=``
-declares other units in the XML only, for the refusals.
+declares other units in the XML only, for the refusals. ``fault="segfault"`` or
+``"hang"`` builds a faulty copy whose ``fmi2DoStep`` crashes the process or never
+returns from a given time on (the isolation tests).
 """
 
 from __future__ import annotations
@@ -26,6 +28,9 @@ SOURCE = DATA / "point_archard_fmi2.c"
 MODEL_DESCRIPTION = DATA / "point_archard_fmi2.xml"
 MODEL_IDENTIFIER = "point_archard"
 CFLAGS = ["-std=c11", "-O2", "-fPIC", "-shared", "-Wall"]
+#: the faults a test FMU can be built with -> the C macros that plant them ({at}: fault_at)
+FAULTS = {"segfault": ["-DFAULT_AT={at}"], "hang": ["-DFAULT_AT={at}", "-DFAULT_HANG"],
+          "hang_instantiate": ["-DFAULT_INSTANTIATE", "-DFAULT_HANG"]}
 
 #: Our field names -> the test FMU's variable names.
 VARIABLE_MAP = {"p": "contact_pressure", "v": "slip_velocity", "mu": "friction",
@@ -50,15 +55,18 @@ class PointFmuBuildError(RuntimeError):
 def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True,
                     engineering_units: bool = False,
                     units: dict[str, tuple[str | None, str | None]] | None = None,
-                    name: str | None = None) -> Path:
+                    name: str | None = None, fault: str | None = None,
+                    fault_at: float = 0.0) -> Path:
     """Compile and pack ``point_archard.fmu`` in ``tmp_dir``; return its path.
 
     ``state_access=False`` packs ``point_archard_no_state.fmu`` instead, whose model description
     declares ``canGetAndSetFMUstate="false"`` (the binary keeps the functions).
     ``engineering_units=True`` packs ``point_archard_engineering.fmu``: the binary's interface
-    and the XML in :data:`ENGINEERING_UNITS`. ``units`` = {variable: (unit or None for none, BaseUnit
-    attributes or None to leave the unit undefined)} declares more units in the XML only. ``name``: the
-    file's stem instead.
+    and the XML in :data:`ENGINEERING_UNITS`. ``units`` = {variable: (unit or None for none,
+    BaseUnit attributes or None to leave the unit undefined)} declares more units in the XML
+    only. ``fault`` (a key of :data:`FAULTS`) packs ``point_archard_<fault>.fmu``, whose
+    ``fmi2DoStep`` from the communication point ``fault_at`` (s) on segfaults or hangs, or whose
+    ``fmi2Instantiate`` hangs. ``name``: the file's stem instead.
     """
     import fmpy
 
@@ -69,10 +77,15 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True,
     # FMI 2.0 names the binary folder by fmpy.platform ("linux64"), not the
     # FMI 3.0 platform tuple ("x86_64-linux").
     lib_rel = f"binaries/{fmpy.platform}/{MODEL_IDENTIFIER}{fmpy.sharedLibraryExtension}"
-    lib = tmp_dir / f"point_archard_build{'_engineering' if engineering_units else ''}" / lib_rel
+    variant = ("" if state_access else "_no_state") \
+        + ("_engineering" if engineering_units else "")
+    defines = ["-DENGINEERING_UNITS"] if engineering_units else []
+    if fault is not None:
+        variant += f"_{fault}"
+        defines += [flag.format(at=repr(fault_at)) for flag in FAULTS[fault]]
+    lib = tmp_dir / f"point_archard{variant}_build" / lib_rel
     lib.parent.mkdir(parents=True, exist_ok=True)
     headers = Path(fmpy.__file__).parent / "c-code"
-    defines = ["-DENGINEERING_UNITS"] if engineering_units else []
     cmd = [cc, *CFLAGS, *defines, f"-I{headers}", str(SOURCE), "-o", str(lib), "-lm"]
     res = subprocess.run(cmd, capture_output=True, text=True)
     if res.returncode != 0:
@@ -88,9 +101,7 @@ def build_point_fmu(tmp_dir: str | Path, *, state_access: bool = True,
     declared = {**(ENGINEERING_UNITS if engineering_units else {}), **(units or {})}
     if declared:
         xml = _declare_units(xml, declared)
-    stem = name or (MODEL_IDENTIFIER + ("" if state_access else "_no_state")
-                    + ("_engineering" if engineering_units else ""))
-    fmu = tmp_dir / f"{stem}.fmu"
+    fmu = tmp_dir / f"{name or MODEL_IDENTIFIER + variant}.fmu"
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as zf:
         zf.writestr("modelDescription.xml", xml)
         zf.write(lib, lib_rel)
