@@ -38,7 +38,8 @@ def stiffness(tmp_path_factory):
                       dashboard_address=None) as cluster:
         assert main(["study", "stiffness", str(SCENARIO), "--out", str(out), "--reduced",
                      "--scheduler", cluster.scheduler_address, "--quiet"]) == 0
-        prefix = cluster.scheduler.task_prefixes.get("execute_case")  # tasks it ran, by function
+        # the tasks it ran, by function: each case runs through the executor's isolating wrapper
+        prefix = cluster.scheduler.task_prefixes.get("isolated")  # key_split drops the "_"
         on_dask = prefix.state_counts["memory"] if prefix is not None else 0
     with h5py.File(out / "study.h5", "r") as f:
         analysis = json.loads(f.attrs["analysis"])
