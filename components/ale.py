@@ -242,6 +242,25 @@ class AleMesh(NativeComponent):
         self._references.clear()
         self._coords_cache = None
 
+    def _geometry(self) -> dict[str, np.ndarray]:
+        """The reference meshes (``ref<i>_y``: node heights, m; ``ref<i>_h0``: the recession in
+        them, m) that the state's ``reference`` index picks from."""
+        out = {}
+        for index, ref in self._references.items():
+            out[f"ref{index}_y"], out[f"ref{index}_h0"] = ref.y, ref.h0
+        return out
+
+    def _rebuild(self, geometry) -> None:
+        """Re-factorise every reference mesh of ``geometry`` this one lacks (or has otherwise)."""
+        for key in geometry:
+            if key.endswith("_y"):
+                index = int(key[3:-2])
+                y, h0 = geometry[key], geometry[f"ref{index}_h0"]
+                ref = self._references.get(index)
+                if ref is None or not (np.array_equal(ref.y, y) and np.array_equal(ref.h0, h0)):
+                    self._references[index] = self._reference(np.array(y), np.array(h0))
+        self._coords_cache = None
+
     # -- mesh motion ----------------------------------------------------------------------
     @property
     def coords(self) -> np.ndarray:

@@ -7,6 +7,8 @@ an FMU. All values are numpy arrays in SI units (see each port's ``unit``).
 
 from __future__ import annotations
 
+import io
+import zipfile
 from dataclasses import dataclass
 from typing import Any, Mapping, Protocol, runtime_checkable
 
@@ -65,6 +67,20 @@ class Component(Protocol):
     def release_state(self, token: Any) -> None:
         """Free a token that will not be restored again."""
 
+    #: whether :meth:`serialize_state` works (a checkpoint to resume from, cosim/checkpoint.py)
+    can_serialize: bool
+
+    def serialize_state(self, token: Any) -> bytes:
+        """The bytes of a saved state (a token of this component, not released), for
+        :meth:`deserialize_state` by the same component in another process. A component that
+        holds more than its tokens (a moved mesh, re-mesh references) writes what is needed to
+        rebuild it; ComponentError if it cannot (``can_serialize`` false)."""
+
+    def deserialize_state(self, data: bytes) -> Any:
+        """A new token (to restore, overwrite or release) from :meth:`serialize_state`'s bytes,
+        rebuilding what the state needs beside it (caches, factorisations); ComponentError if
+        the bytes are not a state of this component."""
+
     def terminate(self) -> None:
         """Release every resource; the component cannot be used afterwards."""
 
@@ -121,11 +137,34 @@ class StateToken:
         self.values = None
 
 
+#: prefix of the serialized arrays that :meth:`NativeComponent._geometry` adds to a state
+GEOMETRY = "geometry."
+
+
+def pack_arrays(values: Mapping[str, Any]) -> bytes:
+    """The bytes of an ``.npz`` archive of ``values`` (name -> array; no Python objects)."""
+    out = io.BytesIO()
+    np.savez(out, **{k: np.asarray(v) for k, v in values.items()})
+    return out.getvalue()
+
+
+def unpack_arrays(data: bytes, owner: str) -> dict[str, np.ndarray]:
+    """The arrays of :func:`pack_arrays`'s bytes; ComponentError naming ``owner`` if they are
+    not such an archive."""
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            return {key: archive[key] for key in archive.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ComponentError(f"{owner}: deserialize_state: not a serialized state ({exc})") from None
+
+
 class NativeComponent:
-    """Shared plumbing of the in-process components: validated array inputs and rollback.
+    """Shared plumbing of the in-process components: validated array inputs, rollback and
+    serialized states.
 
     Subclasses keep their inputs in ``self._in`` (name -> array of the declared shape) and their
-    whole state in ``self._state`` (name -> array, with ``t`` the time reached, s).
+    whole state in ``self._state`` (name -> array, with ``t`` the time reached, s); a serialized
+    state is that dict as an ``.npz`` archive (a subclass holding more overrides the pair).
     """
 
     name: str
@@ -159,6 +198,34 @@ class NativeComponent:
 
     def release_state(self, token: StateToken) -> None:
         token.release()
+
+    can_serialize = True
+
+    def serialize_state(self, token: StateToken) -> bytes:
+        """The token's arrays as an ``.npz`` archive, with the component's name and what
+        :meth:`_geometry` adds (the present mesh, which a token does not hold)."""
+        return pack_arrays({"owner": np.array(self.name), **token.load(self.name),
+                            **{f"{GEOMETRY}{k}": v for k, v in self._geometry().items()}})
+
+    def deserialize_state(self, data: bytes) -> StateToken:
+        """A token of :meth:`serialize_state`'s bytes, after :meth:`_rebuild` has put the
+        component on the geometry they hold; refuses another component's state."""
+        values = unpack_arrays(data, self.name)
+        owner = str(values.pop("owner", ""))
+        if owner != self.name:
+            raise ComponentError(f"{self.name}: deserialize_state: the bytes are a state of "
+                                 f"{owner or 'no component'}")
+        geometry = {k[len(GEOMETRY):]: values.pop(k) for k in list(values)
+                    if k.startswith(GEOMETRY)}
+        self._rebuild(geometry)
+        return StateToken(self.name, values)
+
+    def _geometry(self) -> dict[str, np.ndarray]:
+        """What a serialized state needs beside ``_state`` (a moved mesh); none here."""
+        return {}
+
+    def _rebuild(self, geometry: Mapping[str, np.ndarray]) -> None:
+        """Put the component back on :meth:`_geometry`'s arrays (operators, factorisations)."""
 
     def _zero_state(self, t0: float, **extra: np.ndarray) -> dict[str, np.ndarray]:
         """A state at time t0 (s) with every output at zero, plus ``extra`` entries."""

@@ -575,6 +575,15 @@ class WinklerStructural(TwoBodies, NativeComponent):
         target = self.body(body)
         self._heights[body] = np.asarray(coords, dtype=float)[1, target.nodes].copy()
 
+    def _geometry(self) -> dict[str, np.ndarray]:
+        """The contact nodes' heights (m) of each body, which :meth:`move_mesh` moves."""
+        return {f"heights_{body}": h for body, h in self._heights.items()}
+
+    def _rebuild(self, geometry) -> None:
+        """Take the contact nodes' heights (m) of ``geometry``."""
+        for body in self._heights:
+            self._heights[body] = np.array(geometry[f"heights_{body}"], dtype=float)
+
     def fields(self) -> dict[str, np.ndarray]:
         """Fields for the last solved state: each body's total reaction (N/m, ``[x, y]``) on its
         constrained boundary (``reaction_slider``: slider top, ``reaction_base``: base bottom;

@@ -629,6 +629,16 @@ class StructuralComponent(TwoBodies, NativeComponent):
                                            tangential=old.tangential))
         self._operator_key = None
 
+    def _geometry(self) -> dict[str, np.ndarray]:
+        """Each body's present node coordinates (m): the mesh its operators are built on."""
+        return {f"coords_{name}": self.body(name).mesh.p for name in ("slider", "base")}
+
+    def _rebuild(self, geometry) -> None:
+        """Rebuild each body whose mesh ``geometry`` has moved (:meth:`move_mesh`)."""
+        for name in ("slider", "base"):
+            if not np.array_equal(self.body(name).mesh.p, geometry[f"coords_{name}"]):
+                self.move_mesh(name, geometry[f"coords_{name}"])
+
     def fields(self) -> dict[str, np.ndarray]:
         """Full fields for the last solved state (snapshots): displacements (m, shape (dim, nodes)),
         nodal stresses and von Mises (Pa) of both bodies, and each body's total reaction force (N/m)

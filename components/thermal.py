@@ -149,6 +149,7 @@ class HeatBody:
 
         mesh = dataclasses.replace(self.mesh, doflocs=np.asarray(coords, dtype=float))
         self.mesh = mesh
+        self.displacement = None if displacement is None else np.array(displacement, dtype=float)
         basis = scalar_basis(mesh)
         k = element_field(basis, self.materials, lambda m: m.k)
         rho_c = element_field(basis, self.materials, lambda m: m.rho * m.c)
@@ -370,6 +371,26 @@ class ThermalComponent(NativeComponent):
         carry = self._state["carry"].copy()
         carry[("slider", "base").index(body)] = float(displacement is not None)
         self._state["carry"] = carry
+
+    def _geometry(self) -> dict[str, np.ndarray]:
+        """Each body's present node coordinates (m) and the displacement (m) of its last
+        :meth:`move_mesh`, which the next step may still carry the field along."""
+        out = {}
+        for name in ("slider", "base"):
+            body = getattr(self, name)
+            out[f"coords_{name}"] = body.mesh.p
+            if body.displacement is not None:
+                out[f"displacement_{name}"] = body.displacement
+        return out
+
+    def _rebuild(self, geometry) -> None:
+        """Re-assemble each body moved (or moved with a displacement) in ``geometry``."""
+        for name in ("slider", "base"):
+            body, coords = getattr(self, name), geometry[f"coords_{name}"]
+            displacement = geometry.get(f"displacement_{name}")
+            if displacement is not None or not np.array_equal(body.mesh.p, coords):
+                check_mesh_motion({name: body.mesh}, name, coords, displacement)
+                body.assemble(coords, displacement)
 
     def fields(self) -> dict[str, np.ndarray]:
         """Nodal temperatures (K) of the last step: ``T_slider_field``, ``T_base_field``."""

@@ -32,15 +32,13 @@ With ``canSerializeFMUState``, a saved state can be turned into bytes and back
 
 from __future__ import annotations
 
-import io
 import os
-import zipfile
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
-from .contract import Port, copy_arrays
+from .contract import Port, copy_arrays, pack_arrays, unpack_arrays
 from .fmi.adapter import CvodeStepper, FmiModel, FmuError
 from .fmi.build import build_fmu, shipped_laws
 from .keys import Key
@@ -353,20 +351,15 @@ class WearFmuComponent:
             raise self.fmu.error("cannot serialize its state (canSerializeFMUState is false)")
         self._check(token, "serialize_state")
         blobs = self.fmu.serialize_state(token.fmu)
-        out = io.BytesIO()
-        np.savez(out, guid=np.array(self.fmu.guid), **token.arrays,
-                 **{f"fmu_{j}": np.frombuffer(b, dtype=np.uint8) for j, b in enumerate(blobs)})
-        return out.getvalue()
+        return pack_arrays({"guid": np.array(self.fmu.guid), **token.arrays,
+                            **{f"fmu_{j}": np.frombuffer(b, dtype=np.uint8)
+                               for j, b in enumerate(blobs)}})
 
     def deserialize_state(self, data: bytes) -> Any:
         """A new token (to restore, overwrite or release) from :meth:`serialize_state`'s bytes."""
         if not self.can_serialize:
             raise self.fmu.error("cannot deserialize a state (canSerializeFMUState is false)")
-        try:
-            with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-                items = {key: archive[key] for key in archive.files}
-        except (OSError, ValueError, zipfile.BadZipFile) as exc:
-            raise self.fmu.error(f"deserialize_state: not a serialized state ({exc})") from None
+        items = unpack_arrays(data, f"{self.fmu.role} {self.name!r} ({self.fmu.path})")
         guid = str(items.pop("guid", ""))
         blobs = [items.pop(f"fmu_{j}", None) for j in range(self.fmu.count)]
         expected = {k: v.shape for k, v in self._arrays().items()}

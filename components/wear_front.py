@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from .ale import AleMesh
-from .contract import NativeComponent, Port
+from .contract import ComponentError, NativeComponent, Port, pack_arrays, unpack_arrays
 from .keys import Key
 from .registry import register
 from .roles import BuildContext
@@ -130,6 +130,25 @@ class WearFront(NativeComponent):
                     self.thermal.move_mesh(b, coords, np.zeros_like(coords))
                 self.structural.move_mesh(b, coords)
 
+    def serialize_state(self, token) -> bytes:
+        """The front's own state and each ALE's (with its reference meshes), in one archive."""
+        own, ales = token
+        return pack_arrays({"owner": np.array(self.name),
+                            "own": _as_bytes(super().serialize_state(own)),
+                            **{f"ale_{b}": _as_bytes(a.serialize_state(ales[b]))
+                               for b, a in self.ale.items()}})
+
+    def deserialize_state(self, data: bytes):
+        """A token of :meth:`serialize_state`'s bytes (each ALE re-factorises its references)."""
+        parts = unpack_arrays(data, self.name)
+        if str(parts.get("owner", "")) != self.name or any(f"ale_{b}" not in parts
+                                                           for b in self.ale):
+            raise ComponentError(f"{self.name}: deserialize_state: the bytes are not a state of "
+                                 f"this front (bodies {sorted(self.ale)})")
+        return (super().deserialize_state(parts["own"].tobytes()),
+                {b: a.deserialize_state(parts[f"ale_{b}"].tobytes())
+                 for b, a in self.ale.items()})
+
     def release_state(self, token) -> None:
         own, ales = token
         own.release()
@@ -139,3 +158,8 @@ class WearFront(NativeComponent):
     def terminate(self) -> None:
         for a in self.ale.values():
             a.terminate()
+
+
+def _as_bytes(data: bytes) -> np.ndarray:
+    """``data`` as a uint8 array, to nest in an archive."""
+    return np.frombuffer(data, dtype=np.uint8)
