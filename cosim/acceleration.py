@@ -44,6 +44,13 @@ class Acceleration:
     def end_window(self) -> None:
         """The window converged; keep what later windows reuse."""
 
+    def past(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """What later windows reuse (a checkpoint saves it): none here."""
+        return []
+
+    def load_past(self, past: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """Take a :meth:`past` back (resuming from a checkpoint)."""
+
 
 class Aitken(Acceleration):
     def start_window(self) -> None:
@@ -109,6 +116,14 @@ class IQNILS(Acceleration):
     def end_window(self) -> None:
         if self._V and self._past.maxlen:
             self._past.appendleft((np.column_stack(self._V), np.column_stack(self._W)))
+
+    def past(self) -> list[tuple[np.ndarray, np.ndarray]]:
+        """The (V, W) column blocks of the reused windows, newest first."""
+        return [(V.copy(), W.copy()) for V, W in self._past]
+
+    def load_past(self, past) -> None:
+        self._past.clear()
+        self._past.extend((np.array(V), np.array(W)) for V, W in past)
 
     def reset(self) -> None:
         """Drop reused columns (after a step-size change the old differences no longer fit)."""

@@ -1,9 +1,11 @@
 """The ``tribosim`` command line.
 
-Exit codes: 0 success; 1 a check found problems or a run failed (also on a full disk: the message
+Exit codes: 0 success; 130 a run stopped by SIGINT or SIGTERM (after a checkpoint, to go on
+with ``--resume``); 1 a check found problems or a run failed (also on a full disk: the message
 names the file and what ``results.h5`` holds); 2 bad usage, an invalid scenario (the message names
 the file, the key and the value) or an output folder that cannot be used (in use by another run,
-holding a run without ``--overwrite``, not a writable folder: the message names the path).
+holding a run without ``--overwrite``, not a writable folder, nothing to ``--resume``: the message
+names the path).
 """
 
 from __future__ import annotations
@@ -54,7 +56,8 @@ def _run(args) -> int:
     check_wear_fmus(scenario)
     out = Path(args.out)
     observers = [] if args.quiet else [Progress(end_time(scenario.get), json_lines=args.log_json)]
-    summary = run_scenario(scenario, args.out, observers, overwrite=args.overwrite)
+    summary = run_scenario(scenario, args.out, observers, overwrite=args.overwrite,
+                           resume=args.resume)
     if args.log_json:
         print(json.dumps({"event": "done", "out": str(out), **summary}))
     elif not args.quiet:
@@ -156,6 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "(repeatable)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace the run a folder holds (its outputs are removed first)")
+    r.add_argument("--resume", action="store_true",
+                   help="go on with the killed or interrupted run the folder holds, from its "
+                        "checkpoint (same scenario and --set options)")
     r.add_argument("--quiet", action="store_true", help="print nothing but errors")
     r.add_argument("--log-json", action="store_true",
                    help="progress as JSON lines on stderr, the summary as one JSON line on stdout")
@@ -214,6 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from components.contract import ComponentError
     from components.fmi.build import FmuBuildError
+    from cosim.checkpoint import RunInterrupted
     from cosim.master import CouplingError
     from cosim.run_folder import OutputWriteError, RunFolderError
     from cosim.scenario import ScenarioError
@@ -227,6 +234,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ComponentError, FmuBuildError, CouplingError, OutputWriteError, ValueError) as exc:
         print(f"tribosim: error: {exc}", file=sys.stderr)
         return 1
+    except RunInterrupted as exc:
+        print(f"tribosim: {exc}", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

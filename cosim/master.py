@@ -186,6 +186,9 @@ class Master:
         self.rejected = 0
         self._last_error = ""
         self._history: list[tuple[float, np.ndarray]] = []  # (dt, converged x) of the last windows
+        #: called with the master after each accepted window, once the next step is chosen
+        #: (where a checkpoint to resume from is written, cosim/checkpoint.py)
+        self.on_commit: list[Callable[["Master"], None]] = []
 
     # -- clock ----------------------------------------------------------------------------
     def _seconds(self, ticks: int) -> float:
@@ -206,10 +209,13 @@ class Master:
         return remaining // n
 
     # -- run ------------------------------------------------------------------------------
-    def run(self, t0: float, t_end: float) -> None:
-        """Initialize every component at t0 and run the windows up to t_end (s)."""
+    def run(self, t0: float, t_end: float, resume: tuple[dict, dict] | None = None) -> None:
+        """Initialize every component at t0 and run the windows up to t_end (s); with
+        ``resume`` (a :meth:`run_state` of an earlier run) go on from that state instead."""
         try:
             self.start(t0)
+            if resume is not None:
+                self.load_run_state(*resume)
             self.advance(t_end)
             self.finish()
         finally:
@@ -269,6 +275,8 @@ class Master:
                 self._dt_ticks = min(max_ticks, max(min_ticks, int(n * grow)))
             else:
                 self._dt_ticks = min(self._ticks(s.dt), 2 * dt_ticks)  # recover after a cut
+            for hook in self.on_commit:
+                hook(self)
 
     def finish(self) -> None:
         """Tell the observers the run has ended."""
@@ -300,6 +308,63 @@ class Master:
         del self.windows[checkpoint["windows"]:]
         self._history = list(checkpoint["history"])
         self._reset_acceleration()
+
+    # -- the state of a run, to resume it in another process (cosim/checkpoint.py) -----------
+    def cannot_serialize(self) -> list[str]:
+        """The components whose state cannot be serialized (no rollback, or
+        ``can_serialize`` false): a run with any cannot be resumed."""
+        return [st.name for st in self.stages + self.post_stages
+                if not (st.component.supports_rollback
+                        and getattr(st.component, "can_serialize", False))]
+
+    def run_state(self) -> tuple[dict, dict[str, np.ndarray]]:
+        """Everything a run in another process needs to go on from the present time, as
+        (JSON-able values, arrays): the clock (ticks), the next step, the accepted windows'
+        records, the rejection count, the timings, the fields, the predictor history, the
+        acceleration's reused windows and every component's serialized state (uint8 arrays,
+        ``component.<name>``). CouplingError if a component cannot serialize its state."""
+        missing = self.cannot_serialize()
+        if missing:
+            raise CouplingError(f"{', '.join(missing)} cannot serialize its state: no checkpoint")
+        arrays = {f"field.{k}": v for k, v in self.fields.items()}
+        for j, (_, x) in enumerate(self._history):
+            arrays[f"history.{j}"] = x
+        past = self.acceleration.past()
+        for j, (V, W) in enumerate(past):
+            arrays[f"acceleration.{j}.V"], arrays[f"acceleration.{j}.W"] = V, W
+        for c in self._saved:
+            token = c.save_state()
+            try:
+                arrays[f"component.{c.name}"] = np.frombuffer(c.serialize_state(token), np.uint8)
+            finally:
+                c.release_state(token)
+        meta = {"tick": self._tick, "dt_ticks": self._dt_ticks, "rejected": self.rejected,
+                "history_dt": [dt for dt, _ in self._history], "acceleration": len(past),
+                "timings": dict(self.timings),
+                "windows": [[w.t, w.dt, w.iterations, w.residuals, w.rejected, w.error_estimate,
+                             w.seconds] for w in self.windows]}
+        return meta, arrays
+
+    def load_run_state(self, meta: dict, arrays: Mapping[str, np.ndarray]) -> None:
+        """Go on from a :meth:`run_state` (after :meth:`start`): every component deserializes
+        its state (rebuilding its meshes and operators) and is restored to it."""
+        tokens = [c.deserialize_state(arrays[f"component.{c.name}"].tobytes())
+                  for c in self._saved]
+        try:
+            for c, token in zip(self._saved, tokens):
+                c.restore_state(token)
+        finally:
+            for c, token in zip(self._saved, tokens):
+                c.release_state(token)
+        self.fields = {k[len("field."):]: np.array(v) for k, v in arrays.items()
+                       if k.startswith("field.")}
+        self._tick, self._dt_ticks, self.rejected = meta["tick"], meta["dt_ticks"], meta["rejected"]
+        self._history = [(dt, np.array(arrays[f"history.{j}"]))
+                         for j, dt in enumerate(meta["history_dt"])]
+        self.acceleration.load_past([(arrays[f"acceleration.{j}.V"], arrays[f"acceleration.{j}.W"])
+                                     for j in range(meta["acceleration"])])
+        self.timings.update(meta["timings"])
+        self.windows = [Window(*w) for w in meta["windows"]]
 
     def fields_changed(self) -> None:
         """The fields were changed from outside between windows (a cycle jump): the predictor

@@ -48,8 +48,9 @@ class Recorder:
     """Master observer that writes results.h5 (buffered, written every ``flush_every`` windows
     and when the run ends or fails) and keeps the snapshots for the VTU files."""
 
-    def __init__(self, scene, path: Path, flush_every: int = 50):
+    def __init__(self, scene, path: Path, flush_every: int = 50, resume_windows: int | None = None):
         self.scene, self.path, self.flush_every = scene, Path(path), flush_every
+        self.resume_windows = resume_windows  # go on in the file after this many windows
         self.snapshot_times = sorted(scene.scenario.get("output.snapshots"))
         self.snapshots: dict[float, dict[str, np.ndarray]] = {}
         self._rows: list[dict] = []  # buffered windows, written every flush_every
@@ -63,6 +64,9 @@ class Recorder:
     def start(self, master) -> None:
         import h5py
 
+        if self.resume_windows is not None:
+            self._reopen(self.resume_windows)
+            return
         sc = self.scene
         self.path.parent.mkdir(parents=True, exist_ok=True)
         f = self._h5 = h5py.File(self.path, "w")
@@ -180,6 +184,27 @@ class Recorder:
         for ts in [ts for ts in self.snapshots if ts > t_end]:
             del self.snapshots[ts]
             del f[f"snapshots/{ts:.6g}"]
+
+    def _reopen(self, windows: int) -> None:
+        """Open the file of an interrupted run and cut it back to its first ``windows`` windows
+        (those of the checkpoint resumed from), with their snapshots; the summary goes."""
+        import h5py
+
+        try:
+            f = self._h5 = h5py.File(self.path, "a")
+        except OSError as exc:
+            raise OutputWriteError(f"{self.path}: cannot reopen to resume ({exc})") from None
+        self._space = SpaceReservation(self.path)
+        held = f["windows/t"].shape[0]
+        if held < windows:
+            raise OutputWriteError(f"{self.path}: holds {held} windows, fewer than the "
+                                   f"{windows} of the checkpoint; cannot resume")
+        self._residual_count = int(f["windows/residual_offsets"][-1])
+        if "summary" in f:
+            del f["summary"]
+        for name, group in f["snapshots"].items() if "snapshots" in f else []:
+            self.snapshots[float(group.attrs["t"])] = {k: v[()] for k, v in group.items()}
+        self.rollback(windows)
 
     def append_rows(self, group: str, row: dict) -> None:
         """Append one row (name -> number or array, SI) to the datasets ``<group>/<name>``,

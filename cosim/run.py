@@ -2,7 +2,9 @@
 
 The run folder is claimed first (:func:`cosim.run_folder.claim`: locked while the run writes it;
 a folder holding a run is refused unless ``overwrite``). ``summary.json`` keys (SI units):
-``status`` ("ok" or "failed"), ``error`` (if failed), ``wall_time_s``, ``windows``,
+``status`` ("ok", "failed" or "interrupted": SIGINT/SIGTERM, with ``signal`` its name),
+``error`` (if failed or interrupted), ``wall_time_s`` (with the runs resumed from),
+``checkpoints`` (how many this process wrote), ``windows``,
 ``rejected_windows``, ``iterations_mean``, ``iterations_max``, ``components`` (the names
 created), ``component_types`` (name -> class, e.g. which thermal or structural model filled the
 role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``, ``max_wear_slider_m``,
@@ -13,12 +15,13 @@ role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``, ``max_wear_slider_m
 validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys of
 :mod:`cosim.tribometer` (``normal_control``, ``motion``, ``cycles_reached``,
 ``cycles_simulated``, ``duty_ratio``, ``cycle_jump``), ``timings_s`` (set-up, each component,
-acceleration, rollback, recording, figures).
+acceleration, rollback, recording, checkpoint, figures).
 """
 
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -27,28 +30,33 @@ import numpy as np
 from components.kinematics import end_time
 
 from . import validity
+from .checkpoint import Checkpointer, RunInterrupted, read_checkpoint, signals_to, unsupported
 from .cycle_jump import CycleJumps
 from .post import audits
 from .master import CouplingError, Master
 from .results import Recorder, write_summary
-from .run_folder import OutputWriteError, claim, write_text
+from .run_folder import CHECKPOINT_NAME, OutputWriteError, ResumeError, claim, write_text
 from .scene import GROUPS, build_scene
 from .tribometer import tribometer_summary
 
 
-def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = False) -> dict:
+def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = False,
+                 resume: bool = False) -> dict:
     """Run ``scenario`` and write its results into the folder ``out``; returns the summary.
 
     The folder is locked for the run (RunFolderError, before anything is written, if another run
     holds it, or if it holds a run and not ``overwrite``). A failed coupling (CouplingError) or a
     failed write (OutputWriteError: disk full) still writes what it can and a summary with
-    ``status = "failed"``, then raises.
+    ``status = "failed"``, then raises. Checkpoints are written as :mod:`cosim.checkpoint` says;
+    SIGINT or SIGTERM stops the run after the present window with a checkpoint and a summary
+    with ``status = "interrupted"``, then raises RunInterrupted. ``resume``: go on with the
+    interrupted or killed run ``out`` holds from its checkpoint (ResumeError if it cannot).
     """
-    with claim(out, overwrite):  # refuses "" before it becomes "."
-        return _run(scenario, Path(out), observers)
+    with claim(out, overwrite, resume):  # refuses "" before it becomes "."
+        return _run(scenario, Path(out), observers, resume)
 
 
-def _run(scenario, out: Path, observers) -> dict:
+def _run(scenario, out: Path, observers, resume: bool = False) -> dict:
     started = time.perf_counter()
     scene = build_scene(scenario)
     setup_s = time.perf_counter() - started
@@ -59,18 +67,37 @@ def _run(scenario, out: Path, observers) -> dict:
     except ValueError:  # e.g. a component without rollback in an iterative scheme
         scene.terminate()
         raise
-    error, write_failed, end, jumps = None, False, None, None
+    cannot, state = unsupported(scenario, master), None
+    if resume:
+        try:
+            if cannot:
+                raise ResumeError(f"{out}: cannot resume: {cannot}")
+            state = read_checkpoint(out, scenario)
+        except ResumeError:
+            scene.terminate()
+            raise
+        recorder.resume_windows = state[0]["results_windows"]
+    elif cannot:
+        cannot = f"no checkpoints, this run cannot be resumed: {cannot}"
+        print(f"tribosim: warning: {cannot}", file=sys.stderr, flush=True)
+    checkpoints = Checkpointer(out, scenario, recorder, scenario.get("output.checkpoint_interval_s"),
+                               enabled=not cannot, wall_time_s=state[0]["wall_time_s"] if state else 0)
+    master.on_commit.append(checkpoints)
+    error, write_failed, end, jumps, interrupted = None, False, None, None, None
     try:
         try:
-            if scenario.get("cycle_jump.enabled"):
-                jumps = CycleJumps(scene, master, recorder)
-                jumps.run()
-            else:
-                master.run(0.0, end_time(scenario.get))
+            with signals_to(checkpoints.signalled):
+                if scenario.get("cycle_jump.enabled"):
+                    jumps = CycleJumps(scene, master, recorder)
+                    jumps.run()
+                else:
+                    master.run(0.0, end_time(scenario.get), resume=state)
         except CouplingError as exc:
             error = str(exc)
         except OutputWriteError as exc:
             error, write_failed = str(exc), True
+        except RunInterrupted as exc:
+            interrupted = exc
         if not write_failed:
             try:
                 recorder.flush()
@@ -80,11 +107,16 @@ def _run(scenario, out: Path, observers) -> dict:
     finally:
         scene.terminate()
     summary = summarize(scene, master, recorder, error, end, jumps.summary() if jumps else None)
+    if cannot:
+        summary["warnings"].append(cannot)
+    if interrupted is not None and error is None:
+        summary.update(status="interrupted", error=str(interrupted), signal=interrupted.signal)
     summary["timings_s"] = {"setup": setup_s, **master.timings}
+    summary["checkpoints"] = checkpoints.written
     recorder.close(flush=not write_failed)
     h5 = out / "results.h5"
     try:
-        if error is None and scenario.get("output.figures"):
+        if summary["status"] == "ok" and scenario.get("output.figures"):
             t0 = time.perf_counter()
             if scenario.get("geometry.dimension") == 3:
                 from .post.figures3d import run_figures_3d as run_figures
@@ -93,7 +125,7 @@ def _run(scenario, out: Path, observers) -> dict:
 
             run_figures(h5, out)
             summary["timings_s"]["figures"] = time.perf_counter() - t0
-        if error is None and scenario.get("output.vtu"):
+        if summary["status"] == "ok" and scenario.get("output.vtu"):
             t0 = time.perf_counter()
             if scenario.get("geometry.dimension") == 3:
                 from .post.figures3d import write_vtu_3d as write_vtu
@@ -106,14 +138,18 @@ def _run(scenario, out: Path, observers) -> dict:
         error = f"{out}: cannot write the figures or VTU files ({exc.strerror or exc})"
         summary.update(status="failed", error=error)
         write_failed = True
-    summary["wall_time_s"] = time.perf_counter() - started
+    summary["wall_time_s"] = checkpoints.wall_time()
     if not write_failed:
         write_summary(h5, summary)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if summary["status"] == "ok":
+        (out / CHECKPOINT_NAME).unlink(missing_ok=True)  # a finished run has nothing to resume
     if write_failed:
         raise OutputWriteError(error)
     if error is not None:
         raise CouplingError(error)
+    if interrupted is not None:
+        raise interrupted
     return summary
 
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import errno
 import fcntl
+import json
 import os
 import time
 from pathlib import Path
@@ -30,13 +31,19 @@ from pathlib import Path
 from .post.figures import FIGURES
 
 LOCK_NAME = ".tribosim.lock"
+CHECKPOINT_NAME = "checkpoint.npz"  # cosim/checkpoint.py
 #: the files a run writes into its folder, besides the ``snapshot_t*_<body>.vtu`` files
-RUN_FILES = ("results.h5", "summary.json", *FIGURES)
+RUN_FILES = ("results.h5", "summary.json", CHECKPOINT_NAME, *FIGURES)
 VTU_PATTERN = "snapshot_t*_*.vtu"
 
 
 class RunFolderError(ValueError):
     """A run folder cannot be used (in use, holds a run, not writable); nothing was written."""
+
+
+class ResumeError(RunFolderError):
+    """A run cannot be resumed from a folder (``--resume``); the message names the path and
+    why."""
 
 
 class OutputWriteError(OSError):
@@ -81,9 +88,16 @@ class RunFolder:
         return False
 
 
-def claim(out: str | Path, overwrite: bool = False) -> RunFolder:
+def claim(out: str | Path, overwrite: bool = False, resume: bool = False) -> RunFolder:
     """Create and lock the run folder ``out``; refuse it (:class:`RunFolderError`) if another run
-    holds it, or if it holds a run's outputs and not ``overwrite`` (then those are removed)."""
+    holds it, or if it holds a run's outputs and not ``overwrite`` (then those are removed).
+    With ``resume`` the folder must hold an interrupted or killed run (:func:`check_resumable`;
+    :class:`ResumeError`), whose outputs stay."""
+    if resume and overwrite:
+        raise RunFolderError("--resume and --overwrite exclude each other: --resume goes on with "
+                             "the run the folder holds, --overwrite replaces it")
+    if resume and not Path(out).is_dir():
+        raise ResumeError(f"{out}: no such folder: nothing to resume")
     if str(out).strip() == "":
         raise RunFolderError('--out "": an empty path; give the folder to write the run into')
     folder = Path(out)
@@ -109,7 +123,9 @@ def claim(out: str | Path, overwrite: bool = False) -> RunFolder:
         os.ftruncate(fd, 0)
         os.write(fd, f"pid {os.getpid()}, since {time.strftime('%Y-%m-%d %H:%M:%S')}\n".encode())
         state = folder_state(folder)
-        if state != "empty":
+        if resume:
+            check_resumable(folder)
+        elif state != "empty":
             if not overwrite:
                 what = ("a finished run (summary.json)" if state == "finished" else
                         "the outputs of a run that did not finish (results.h5 without summary.json)")
@@ -124,6 +140,21 @@ def claim(out: str | Path, overwrite: bool = False) -> RunFolder:
         held.release()
         raise
     return held
+
+
+def check_resumable(folder: Path) -> None:
+    """Refuse (:class:`ResumeError`) to resume the run of ``folder`` if it has a summary without
+    ``status = "interrupted"`` (a finished run); its checkpoint is read by the run."""
+    summary = folder / "summary.json"
+    if summary.exists():
+        try:
+            status = json.loads(summary.read_text()).get("status")
+        except (OSError, ValueError, AttributeError):
+            status = "unreadable"
+        if status != "interrupted":
+            raise ResumeError(f"{summary}: status = {json.dumps(status)}: the run is not "
+                              "interrupted, there is nothing to resume (use --overwrite to run "
+                              "it again)")
 
 
 def prepare_members(out: Path, names: list[str], overwrite: bool = False) -> None:

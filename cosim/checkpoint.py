@@ -1,0 +1,168 @@
+"""Checkpoints: the state a killed or interrupted run goes on from (``tribosim run --resume``).
+
+A run writes ``DIR/checkpoint.npz`` every ``output.checkpoint_interval_s`` seconds of wall time
+(0: after every window) and when SIGINT or SIGTERM stops it, always just after an accepted
+window and after ``results.h5`` was flushed up to it. The file is written beside its place and
+renamed over it (``os.replace``), so a kill leaves the previous checkpoint or the new one, never
+a part. It is an ``.npz`` archive (no Python objects):
+
+- ``meta``: JSON text: ``version``, ``scenario_sha256`` (of the resolved scenario's TOML text: a
+  resume with another scenario is refused), ``t_s`` (the time reached), ``wall_time_s`` (the run's
+  wall time so far), ``results_windows`` (how many windows of ``results.h5`` are the
+  checkpoint's) and the master's clock (``tick``), next step (``dt_ticks``), rejected windows,
+  predictor history steps, timings and the accepted windows' records;
+- ``field.<name>``: the coupling fields; ``history.<j>``: the predictor's last converged
+  iterates; ``acceleration.<j>.{V,W}``: IQN-ILS's reused windows;
+- ``component.<name>``: each component's serialized state (``serialize_state``: the native
+  components' arrays with their moved meshes and ALE reference meshes, the wear FMUs'
+  fmi3SerializeFMUState bytes).
+
+A resume builds the scene anew, restores all of this and cuts ``results.h5`` back to the
+checkpoint's windows, so the resumed run writes what an uninterrupted one writes (to round-off:
+bit for bit on the same machine). Not supported (refused, and said when such a run starts): 3D
+scenes, cycle jumps and components that cannot serialize their state (an FMU without
+``canSerializeFMUState``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import signal
+import threading
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from .run_folder import CHECKPOINT_NAME, OutputWriteError, ResumeError
+
+VERSION = 1
+
+
+class RunInterrupted(Exception):
+    """SIGINT or SIGTERM stopped the run after a window (``signal``: its name); a checkpoint
+    was written if the run could write one."""
+
+    def __init__(self, signal_name: str, t: float, checkpointed: bool):
+        self.signal, self.t, self.checkpointed = signal_name, t, checkpointed
+        how = ("a checkpoint was written; go on with --resume" if checkpointed else
+               "no checkpoint (this run cannot write one)")
+        super().__init__(f"interrupted by {signal_name} at t = {t:.6g} s; {how}")
+
+
+def scenario_hash(scenario) -> str:
+    """SHA-256 of the resolved scenario's TOML text."""
+    return hashlib.sha256(scenario.to_toml().encode()).hexdigest()
+
+
+def unsupported(scenario, master) -> str | None:
+    """Why the run of ``scenario`` on ``master`` cannot be checkpointed, or None if it can."""
+    if scenario.get("geometry.dimension") == 3:
+        return "geometry.dimension = 3: checkpoints are not supported in 3D scenes"
+    if scenario.get("cycle_jump.enabled"):
+        return "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps"
+    missing = master.cannot_serialize()
+    if missing:
+        return (f"{', '.join(missing)} cannot serialize its state (no canGetAndSetFMUState or "
+                "canSerializeFMUState)")
+    return None
+
+
+class Checkpointer:
+    """Master hook (``Master.on_commit``) that writes the checkpoint of ``folder`` when one is
+    due (every ``interval_s`` of wall time) and, after SIGINT or SIGTERM (:meth:`signalled`),
+    writes one and raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without
+    a checkpoint."""
+
+    def __init__(self, folder: Path, scenario, recorder, interval_s: float, enabled: bool = True,
+                 wall_time_s: float = 0.0):
+        self.path = Path(folder) / CHECKPOINT_NAME
+        self.hash, self.recorder = scenario_hash(scenario), recorder
+        self.interval_s, self.enabled = float(interval_s), enabled
+        self.wall_before = wall_time_s  # wall time (s) of the runs resumed from
+        self.started = self.last = time.perf_counter()
+        self.written, self.signal = 0, None
+
+    def signalled(self, signum: int, frame=None) -> None:
+        """Signal handler: stop after the present window."""
+        self.signal = signal.Signals(signum).name
+
+    def __call__(self, master) -> None:
+        due = self.enabled and time.perf_counter() - self.last >= self.interval_s
+        if due or (self.signal and self.enabled):
+            self.write(master)
+        if self.signal:
+            raise RunInterrupted(self.signal, master.time, self.enabled)
+
+    def write(self, master) -> None:
+        """Flush results.h5 and write the checkpoint of the present state atomically."""
+        t0 = time.perf_counter()
+        self.recorder.flush()
+        meta, arrays = master.run_state()
+        meta.update(version=VERSION, scenario_sha256=self.hash, t_s=master.time,
+                    wall_time_s=self.wall_before + t0 - self.started,
+                    results_windows=len(master.windows))
+        temporary = self.path.with_name(f".{self.path.name}.tmp")
+        try:
+            with open(temporary, "wb") as f:
+                np.savez(f, meta=np.array(json.dumps(meta)), **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(temporary, self.path)
+        except OSError as exc:
+            temporary.unlink(missing_ok=True)
+            raise OutputWriteError(f"{self.path}: cannot write the checkpoint "
+                                   f"({exc.strerror or exc})") from None
+        self.written += 1
+        self.last = time.perf_counter()
+        master.timings["checkpoint"] = master.timings.get("checkpoint", 0.0) + self.last - t0
+
+    def wall_time(self) -> float:
+        """The run's wall time (s), with that of the runs it was resumed from."""
+        return self.wall_before + time.perf_counter() - self.started
+
+
+class signals_to:
+    """``with signals_to(handler):`` SIGINT and SIGTERM call ``handler(signum, frame)`` (only
+    in the main thread, where Python delivers signals); the previous handlers come back."""
+
+    def __init__(self, handler):
+        self.handler, self.previous = handler, {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.previous[sig] = signal.signal(sig, self.handler)
+        return self
+
+    def __exit__(self, *exc) -> bool:
+        for sig, handler in self.previous.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def read_checkpoint(folder: Path, scenario) -> tuple[dict, dict[str, np.ndarray]]:
+    """The (meta, arrays) of ``folder``'s checkpoint for ``scenario``; :class:`ResumeError`
+    naming the file if there is none, it is unreadable, of another version or of another
+    scenario."""
+    path = Path(folder) / CHECKPOINT_NAME
+    if not path.is_file():
+        raise ResumeError(f"{folder}: no checkpoint ({CHECKPOINT_NAME}) to resume from")
+    try:
+        with np.load(io.BytesIO(path.read_bytes()), allow_pickle=False) as archive:
+            arrays = {k: archive[k] for k in archive.files}
+        meta = json.loads(str(arrays.pop("meta")))
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        raise ResumeError(f"{path}: not a readable checkpoint ({exc})") from None
+    if meta.get("version") != VERSION:
+        raise ResumeError(f"{path}: version = {meta.get('version')!r}; this tribosim reads "
+                          f"version {VERSION}")
+    if meta.get("scenario_sha256") != scenario_hash(scenario):
+        raise ResumeError(f"{path}: scenario_sha256 = {meta.get('scenario_sha256')} is the hash "
+                          f"of another scenario than this one ({scenario_hash(scenario)}): "
+                          "resume with the scenario file and --set options of the interrupted run")
+    return meta, arrays
