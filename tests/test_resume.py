@@ -1,0 +1,272 @@
+"""``tribosim run --resume`` (issue 13, item 1): a run killed (SIGKILL) or interrupted (SIGINT,
+SIGTERM) after a checkpoint goes on from it and writes what an uninterrupted run writes; the
+refusals name the path and the key.
+
+Every run is the glass scene at level 0 up to 2 s (half a second of sliding). What is compared:
+every dataset of results.h5 but ``windows/seconds`` (wall time), to 1e-12 of the dataset's
+largest magnitude (measured: equal bit for bit), and every summary value but the wall times,
+timings and checkpoint count.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.checkpoint import RunInterrupted, unsupported
+from cosim.cli import main
+from cosim.run import run_scenario
+from cosim.run_folder import CHECKPOINT_NAME
+from cosim.scenario import load_scenario
+from tests.fmi2_point import build_point_fmu
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIO = "scenarios/glass.toml"
+SHORT = ["mesh.level=0", "loading.t_end=2.0", "output.snapshots=[2.0]", "output.figures=false",
+         "output.vtu=false", "output.checkpoint_interval_s=0.3"]
+#: re-assemblies every few windows and a re-mesh: the moved meshes must come back on resume
+ALE = SHORT + ["ale.reassembly_threshold=1e-4", "ale.remesh_quality=0.99"]
+WALL = ("wall_time_s", "timings_s", "checkpoints")
+
+
+def sets(items):
+    return [a for s in items for a in ("--set", s)]
+
+
+def tribosim(out, *extra, overrides=SHORT):
+    return [sys.executable, "-m", "cosim.cli", "run", SCENARIO, "--out", str(out),
+            *sets(overrides), "--quiet", *extra]
+
+
+def cli(capsys, out, *extra, overrides=SHORT, scenario=SCENARIO):
+    """``tribosim run`` in-process: (exit code, stderr)."""
+    code = main(["run", scenario, "--out", str(out), *sets(overrides), "--quiet", *extra])
+    return code, capsys.readouterr().err
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """Uninterrupted runs: SHORT and ALE."""
+    folder = tmp_path_factory.mktemp("reference")
+    for name, overrides in (("short", SHORT), ("ale", ALE)):
+        run_scenario(load_scenario(SCENARIO, overrides), folder / name)
+    return folder
+
+
+def assert_same_run(reference: Path, out: Path) -> None:
+    """results.h5 and summary.json of ``out`` equal those of ``reference`` (module docstring)."""
+    with h5py.File(reference / "results.h5") as a, h5py.File(out / "results.h5") as b:
+        names = []
+        a.visititems(lambda n, o: names.append(n) if isinstance(o, h5py.Dataset) else None)
+        held = []
+        b.visititems(lambda n, o: held.append(n) if isinstance(o, h5py.Dataset) else None)
+        assert sorted(held) == sorted(names)
+        for name in names:
+            x, y = a[name][()], b[name][()]
+            assert y.shape == x.shape, name
+            if name != "windows/seconds" and x.size:
+                finite = np.abs(x[np.isfinite(x)])
+                scale = finite.max() if finite.size else 0.0
+                np.testing.assert_allclose(y, x, rtol=0, atol=1e-12 * scale, err_msg=name)
+        assert sorted(b["summary"].attrs) == sorted(a["summary"].attrs)
+    ref = json.loads((reference / "summary.json").read_text())
+    got = json.loads((out / "summary.json").read_text())
+    assert got["status"] == "ok" and sorted(got) == sorted(ref)
+    for key in ref:
+        if key not in WALL:
+            assert_close(got[key], ref[key], key)
+    assert not (out / CHECKPOINT_NAME).exists()  # a finished run keeps no checkpoint
+
+
+def assert_close(got, ref, where: str) -> None:
+    """Summary values equal: numbers to 1e-12 relative, the rest exactly (tables key by key)."""
+    if isinstance(ref, dict):
+        assert sorted(got) == sorted(ref), where
+        for key in ref:
+            assert_close(got[key], ref[key], f"{where}.{key}")
+    elif isinstance(ref, float):
+        assert got == pytest.approx(ref, rel=1e-12, abs=0, nan_ok=True), where
+    else:
+        assert got == ref, where
+
+
+def start_and_wait_for_checkpoint(out):
+    """A run in a subprocess, once its first checkpoint is written and it went on a while."""
+    run = subprocess.Popen(tribosim(out), cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while not (out / CHECKPOINT_NAME).exists():
+        assert run.poll() is None and time.monotonic() < deadline, run.stderr.read()
+        time.sleep(0.02)
+    time.sleep(0.5)
+    assert run.poll() is None, "the run ended before it could be stopped"
+    return run
+
+
+def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_results(reference, tmp_path,
+                                                                             capsys):
+    out = tmp_path / "run"
+    run = start_and_wait_for_checkpoint(out)
+    run.kill()
+    assert run.wait() == -signal.SIGKILL
+    assert not (out / "summary.json").exists()
+    with np.load(out / CHECKPOINT_NAME) as archive:  # a checkpoint before the end
+        t = json.loads(str(archive["meta"]))["t_s"]
+    assert 0 < t < 2.0
+    code, err = cli(capsys, out, "--resume")
+    assert code == 0, err
+    assert_same_run(reference / "short", out)
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_sigint_and_sigterm_stop_with_a_checkpoint_and_exit_130(reference, tmp_path, capsys, sig):
+    out = tmp_path / "run"
+    run = start_and_wait_for_checkpoint(out)
+    run.send_signal(sig)
+    assert run.wait(timeout=60) == 130
+    err = run.stderr.read()
+    assert "Traceback" not in err
+    assert f"interrupted by {sig.name} at t = " in err and "--resume" in err, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["signal"] == sig.name
+    with h5py.File(out / "results.h5") as f:  # flushed up to the checkpoint
+        assert f["windows/t"][-1] == pytest.approx(summary["t_end_s"], abs=1e-12)
+        assert f["summary"].attrs["status"] == "interrupted"
+    code, err = cli(capsys, out, "--resume")
+    assert code == 0, err
+    assert_same_run(reference / "short", out)
+
+
+class _StopAfterReassembly:
+    """Observer that sends this process SIGTERM in the window of the n-th ALE re-assembly, so
+    the checkpoint holds moved meshes and a field still to carry along the last motion."""
+
+    def __init__(self, n: int):
+        self.n, self.sent = n, False
+
+    def start(self, master):
+        pass
+
+    def finish(self, master):
+        pass
+
+    def window(self, master, record):
+        if not self.sent and master.fields["reassemblies"][0] >= self.n:
+            self.sent = True
+            os.kill(os.getpid(), signal.SIGTERM)
+
+
+def test_resume_right_after_a_reassembly_and_a_remesh(reference, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted, match="interrupted by SIGTERM"):
+        run_scenario(load_scenario(SCENARIO, ALE), out, [_StopAfterReassembly(3)])
+    interrupted = json.loads((out / "summary.json").read_text())
+    assert interrupted["status"] == "interrupted" and interrupted["reassemblies"] == 3
+    with np.load(out / CHECKPOINT_NAME) as archive:
+        meshes = [k for k in archive.files if k.startswith("component.")]
+        assert json.loads(str(archive["meta"]))["t_s"] == interrupted["t_end_s"]
+    assert "component.wear_front" in meshes and "component.thermal" in meshes
+    summary = run_scenario(load_scenario(SCENARIO, ALE), out, resume=True)
+    assert summary["reassemblies"] > 3
+    assert_same_run(reference / "ale", out)
+
+
+def test_resume_refuses_a_folder_without_a_checkpoint_or_a_finished_run(reference, tmp_path,
+                                                                       capsys):
+    code, err = cli(capsys, tmp_path / "nothing", "--resume")
+    assert code == 2 and f"{tmp_path / 'nothing'}: no such folder: nothing to resume" in err, err
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    code, err = cli(capsys, empty, "--resume")
+    assert code == 2 and f"{empty}: no checkpoint ({CHECKPOINT_NAME}) to resume from" in err, err
+    code, err = cli(capsys, reference / "short", "--resume")
+    assert code == 2, err
+    assert f"{reference / 'short' / 'summary.json'}: status = \"ok\": the run is not " \
+           "interrupted" in err, err
+    code, err = cli(capsys, empty, "--resume", "--overwrite")
+    assert code == 2 and "--resume and --overwrite exclude each other" in err, err
+    assert "Traceback" not in err
+
+
+def test_resume_refuses_another_scenario_and_a_damaged_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted):  # stopped in its first window, with a checkpoint
+        run_scenario(load_scenario(SCENARIO, SHORT), out, [_Signal(signal.SIGINT)])
+    code, err = cli(capsys, out, "--resume", overrides=SHORT + ["loading.frequency=0.3"])
+    assert code == 2, err
+    assert f"{out / CHECKPOINT_NAME}: scenario_sha256 = " in err and "another scenario" in err
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    (out / CHECKPOINT_NAME).write_bytes(b"not an archive")
+    code, err = cli(capsys, out, "--resume")
+    assert code == 2 and f"{out / CHECKPOINT_NAME}: not a readable checkpoint" in err, err
+
+
+class _Signal:
+    """Observer that sends this process ``sig`` after its first window."""
+
+    def __init__(self, sig):
+        self.sig = sig
+
+    def start(self, master):
+        pass
+
+    def finish(self, master):
+        pass
+
+    def window(self, master, record):
+        if len(master.windows) == 1:
+            os.kill(os.getpid(), self.sig)
+
+
+def test_resume_refuses_a_folder_held_by_a_live_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    run = start_and_wait_for_checkpoint(out)
+    try:
+        code, err = cli(capsys, out, "--resume")
+        assert code == 2 and f"{out}: in use by another run (pid {run.pid}, since" in err, err
+    finally:
+        run.kill()
+        run.wait()
+
+
+def test_an_fmu_that_cannot_serialize_its_state_says_so_at_start_and_refuses_resume(tmp_path,
+                                                                                    capsys):
+    fmu = build_point_fmu(tmp_path / "fmu")  # canSerializeFMUstate="false"
+    overrides = SHORT + [f'wear.slider.fmu="{fmu}"']
+    scenario = "scenarios/laws/glass_external_fmu.toml"
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted, match="no checkpoint"):
+        run_scenario(load_scenario(scenario, overrides), out, [_Signal(signal.SIGTERM)])
+    err = capsys.readouterr().err
+    assert "no checkpoints, this run cannot be resumed: wear_slider cannot serialize its state" \
+        in err, err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and not (out / CHECKPOINT_NAME).exists()
+    assert any("wear_slider cannot serialize" in w for w in summary["warnings"])
+    code, err = cli(capsys, out, "--resume", overrides=overrides, scenario=scenario)
+    assert code == 2, err
+    assert f"{out}: cannot resume: wear_slider cannot serialize its state" in err, err
+
+
+def test_3d_scenes_and_cycle_jumps_are_refused_naming_the_key():
+    class Master:
+        def cannot_serialize(self):
+            return []
+
+    def scenario(**values):
+        class View:
+            def get(self, key):
+                return values.get(key)
+        return View()
+
+    assert unsupported(scenario(), Master()) is None
+    assert unsupported(scenario(**{"geometry.dimension": 3}), Master()).startswith(
+        "geometry.dimension = 3: checkpoints are not supported in 3D")
+    assert unsupported(scenario(**{"cycle_jump.enabled": True}), Master()).startswith(
+        "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps")
