@@ -31,8 +31,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "scenarios/glass.toml"
 SHORT = ["mesh.level=0", "loading.t_end=2.0", "output.snapshots=[2.0]", "output.figures=false",
          "output.vtu=false", "output.checkpoint_interval_s=0.3"]
-#: re-assemblies every few windows and a re-mesh: the moved meshes must come back on resume
-ALE = SHORT + ["ale.reassembly_threshold=1e-4", "ale.remesh_quality=0.99"]
+#: re-assemblies from t = 1.54 s every few windows, re-meshes from the second on (measured): the
+#: moved meshes and the re-meshed references must come back on resume
+ALE = SHORT + ["ale.reassembly_threshold=1e-4", "ale.remesh_quality=0.99997"]
 WALL = ("wall_time_s", "timings_s", "checkpoints")
 
 
@@ -97,14 +98,23 @@ def assert_close(got, ref, where: str) -> None:
         assert got == ref, where
 
 
-def start_and_wait_for_checkpoint(out):
-    """A run in a subprocess, once its first checkpoint is written and it went on a while."""
+def checkpoint_time(out) -> float:
+    """The time (s) the checkpoint of ``out`` has reached (-1: none yet)."""
+    try:
+        with np.load(out / CHECKPOINT_NAME) as archive:
+            return json.loads(str(archive["meta"]))["t_s"]
+    except FileNotFoundError:
+        return -1.0
+
+
+def start_and_wait_for_checkpoint(out, t_min: float = 1.55):
+    """A run in a subprocess, once it has a checkpoint past ``t_min`` (s): sliding, where
+    windows iterate and IQN-ILS reuses past windows."""
     run = subprocess.Popen(tribosim(out), cwd=ROOT, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while not (out / CHECKPOINT_NAME).exists():
+    while checkpoint_time(out) < t_min:
         assert run.poll() is None and time.monotonic() < deadline, run.stderr.read()
         time.sleep(0.02)
-    time.sleep(0.5)
     assert run.poll() is None, "the run ended before it could be stopped"
     return run
 
@@ -117,8 +127,8 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_results(re
     assert run.wait() == -signal.SIGKILL
     assert not (out / "summary.json").exists()
     with np.load(out / CHECKPOINT_NAME) as archive:  # a checkpoint before the end
-        t = json.loads(str(archive["meta"]))["t_s"]
-    assert 0 < t < 2.0
+        meta = json.loads(str(archive["meta"]))
+    assert 1.55 <= meta["t_s"] < 2.0 and meta["acceleration"] > 0  # IQN-ILS reuses windows
     code, err = cli(capsys, out, "--resume")
     assert code == 0, err
     assert_same_run(reference / "short", out)
@@ -168,6 +178,8 @@ def test_resume_right_after_a_reassembly_and_a_remesh(reference, tmp_path):
         run_scenario(load_scenario(SCENARIO, ALE), out, [_StopAfterReassembly(3)])
     interrupted = json.loads((out / "summary.json").read_text())
     assert interrupted["status"] == "interrupted" and interrupted["reassemblies"] == 3
+    with h5py.File(out / "results.h5") as f:
+        assert f["windows/t"][-1] == pytest.approx(1.62, abs=1e-9)  # re-meshed at 1.58 s
     with np.load(out / CHECKPOINT_NAME) as archive:
         meshes = [k for k in archive.files if k.startswith("component.")]
         assert json.loads(str(archive["meta"]))["t_s"] == interrupted["t_end_s"]
@@ -224,9 +236,25 @@ class _Signal:
             os.kill(os.getpid(), self.sig)
 
 
+def test_results_h5_is_cut_back_to_the_checkpoint_with_its_snapshots(reference, tmp_path):
+    """A run killed after results.h5 got windows past the last checkpoint (here all of them and
+    the t = 2 s snapshot) is cut back to the checkpoint's windows and goes on from there."""
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted):
+        run_scenario(load_scenario(SCENARIO, SHORT), out, [_Signal(signal.SIGINT)])
+    early = (out / CHECKPOINT_NAME).read_bytes()  # after window 1
+    run_scenario(load_scenario(SCENARIO, SHORT), out, resume=True)
+    (out / CHECKPOINT_NAME).write_bytes(early)
+    (out / "summary.json").unlink()
+    with h5py.File(out / "results.h5") as f:
+        assert f["windows/t"].shape[0] > 1 and "snapshots/2" in f
+    run_scenario(load_scenario(SCENARIO, SHORT), out, resume=True)
+    assert_same_run(reference / "short", out)
+
+
 def test_resume_refuses_a_folder_held_by_a_live_run(tmp_path, capsys):
     out = tmp_path / "run"
-    run = start_and_wait_for_checkpoint(out)
+    run = start_and_wait_for_checkpoint(out, t_min=0.0)
     try:
         code, err = cli(capsys, out, "--resume")
         assert code == 2 and f"{out}: in use by another run (pid {run.pid}, since" in err, err
