@@ -145,7 +145,7 @@ def _shared_keys() -> list[Key]:
             "times of full-field snapshots", **NONNEG),
         Key("output.vtu", bool, True, "", "write .vtu snapshots for ParaView"),
         Key("output.figures", bool, True, "", "write PNG figures"),
-        Key("output.checkpoint_interval_s", float, 60.0, "s",
+        Key("output.checkpoint_interval_s", float, 30.0, "s",
             "wall-clock time between checkpoints (DIR/checkpoint.npz, the state `tribosim run "
             "--resume` goes on from); 0: after every window. SIGINT/SIGTERM also write one. "
             "Not in 3D scenes or with cycle jumps", **NONNEG),
