@@ -72,31 +72,37 @@ def unsupported(scenario, master) -> str | None:
     return None
 
 
+class StopRequest:
+    """Signal handler (:class:`signals_to`) that asks the run to stop after the present window:
+    ``signal`` is the name of the last signal received (None: none)."""
+
+    def __init__(self):
+        self.signal: str | None = None
+
+    def __call__(self, signum: int, frame=None) -> None:
+        self.signal = signal.Signals(signum).name
+
+
 class Checkpointer:
     """Master hook (``Master.on_commit``) that writes the checkpoint of ``folder`` when one is
-    due (every ``interval_s`` of wall time) and, after SIGINT or SIGTERM (:meth:`signalled`),
-    writes one and raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without
-    a checkpoint."""
+    due (every ``interval_s`` of wall time) and, once ``stop`` has a signal, writes one and
+    raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without a checkpoint."""
 
-    def __init__(self, folder: Path, scenario, recorder, interval_s: float, enabled: bool = True,
-                 wall_time_s: float = 0.0):
+    def __init__(self, folder: Path, scenario, recorder, interval_s: float, stop: StopRequest,
+                 enabled: bool = True, wall_time_s: float = 0.0):
         self.path = Path(folder) / CHECKPOINT_NAME
-        self.hash, self.recorder = scenario_hash(scenario), recorder
+        self.hash, self.recorder, self.stop = scenario_hash(scenario), recorder, stop
         self.interval_s, self.enabled = float(interval_s), enabled
         self.wall_before = wall_time_s  # wall time (s) of the runs resumed from
         self.started = self.last = time.perf_counter()
-        self.written, self.signal = 0, None
-
-    def signalled(self, signum: int, frame=None) -> None:
-        """Signal handler: stop after the present window."""
-        self.signal = signal.Signals(signum).name
+        self.written = 0
 
     def __call__(self, master) -> None:
-        due = self.enabled and time.perf_counter() - self.last >= self.interval_s
-        if due or (self.signal and self.enabled):
+        stop = self.stop.signal
+        if self.enabled and (stop or time.perf_counter() - self.last >= self.interval_s):
             self.write(master)
-        if self.signal:
-            raise RunInterrupted(self.signal, master.time, self.enabled)
+        if stop:
+            raise RunInterrupted(stop, master.time, self.enabled)
 
     def write(self, master) -> None:
         """Flush results.h5 and write the checkpoint of the present state atomically."""

@@ -237,6 +237,9 @@ def main(argv: list[str] | None = None) -> int:
     except RunInterrupted as exc:
         print(f"tribosim: {exc}", file=sys.stderr)
         return 130
+    except KeyboardInterrupt:  # Ctrl-C before a run took over SIGINT, or outside a run
+        print("tribosim: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -30,7 +30,8 @@ import numpy as np
 from components.kinematics import end_time
 
 from . import validity
-from .checkpoint import Checkpointer, RunInterrupted, read_checkpoint, signals_to, unsupported
+from .checkpoint import (Checkpointer, RunInterrupted, StopRequest, read_checkpoint, signals_to,
+                         unsupported)
 from .cycle_jump import CycleJumps
 from .post import audits
 from .master import CouplingError, Master
@@ -52,11 +53,12 @@ def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = Fals
     with ``status = "interrupted"``, then raises RunInterrupted. ``resume``: go on with the
     interrupted or killed run ``out`` holds from its checkpoint (ResumeError if it cannot).
     """
-    with claim(out, overwrite, resume):  # refuses "" before it becomes "."
-        return _run(scenario, Path(out), observers, resume)
+    stop = StopRequest()  # from here a signal stops the run after a window (none before one)
+    with signals_to(stop), claim(out, overwrite, resume):  # refuses "" before it becomes "."
+        return _run(scenario, Path(out), observers, stop, resume)
 
 
-def _run(scenario, out: Path, observers, resume: bool = False) -> dict:
+def _run(scenario, out: Path, observers, stop: StopRequest, resume: bool = False) -> dict:
     started = time.perf_counter()
     scene = build_scene(scenario)
     setup_s = time.perf_counter() - started
@@ -81,17 +83,17 @@ def _run(scenario, out: Path, observers, resume: bool = False) -> dict:
         cannot = f"no checkpoints, this run cannot be resumed: {cannot}"
         print(f"tribosim: warning: {cannot}", file=sys.stderr, flush=True)
     checkpoints = Checkpointer(out, scenario, recorder, scenario.get("output.checkpoint_interval_s"),
-                               enabled=not cannot, wall_time_s=state[0]["wall_time_s"] if state else 0)
+                               stop, enabled=not cannot,
+                               wall_time_s=state[0]["wall_time_s"] if state else 0.0)
     master.on_commit.append(checkpoints)
     error, write_failed, end, jumps, interrupted = None, False, None, None, None
     try:
         try:
-            with signals_to(checkpoints.signalled):
-                if scenario.get("cycle_jump.enabled"):
-                    jumps = CycleJumps(scene, master, recorder)
-                    jumps.run()
-                else:
-                    master.run(0.0, end_time(scenario.get), resume=state)
+            if scenario.get("cycle_jump.enabled"):
+                jumps = CycleJumps(scene, master, recorder)
+                jumps.run()
+            else:
+                master.run(0.0, end_time(scenario.get), resume=state)
         except CouplingError as exc:
             error = str(exc)
         except OutputWriteError as exc:
@@ -110,9 +112,11 @@ def _run(scenario, out: Path, observers, resume: bool = False) -> dict:
     if cannot:
         summary["warnings"].append(cannot)
     if interrupted is not None and error is None:
-        summary.update(status="interrupted", error=str(interrupted), signal=interrupted.signal)
-    summary["timings_s"] = {"setup": setup_s, **master.timings}
+        summary = {"status": "interrupted", "error": str(interrupted),
+                   "signal": interrupted.signal, **{k: v for k, v in summary.items()
+                                                    if k != "status"}}
     summary["checkpoints"] = checkpoints.written
+    summary["timings_s"] = {"setup": setup_s, **master.timings}
     recorder.close(flush=not write_failed)
     h5 = out / "results.h5"
     try:

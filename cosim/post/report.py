@@ -31,14 +31,14 @@ from .results_file import attribute, dataset, open_results, stored_scenario
 from .snapshots import write_vtu
 
 # summary.json's key order (cosim.run.summarize, then timings_s and wall_time_s)
-ORDER = ("status", "error", "windows", "rejected_windows", "iterations_mean", "iterations_max",
+ORDER = ("status", "error", "signal", "windows", "rejected_windows", "iterations_mean", "iterations_max",
          "components", "component_types", "midpoint_wear_slider_m", "midpoint_wear_base_m",
          "max_wear_slider_m",
          "max_wear_base_m", "max_temperature_slider_K", "max_temperature_base_K",
          "mass_audit_rel_error", "heat_audit_rel_error", "partition_audit_rel_error",
          "reassemblies", "t_end_s", "frequency_Hz", "glass", "normal_control", "motion",
          "cycles_reached", "cycles_simulated", "remeshes", "mesh_quality", "duty_ratio",
-         "cycle_jump", "warnings", "validity", "timings_s",
+         "cycle_jump", "warnings", "validity", "checkpoints", "timings_s",
          "wall_time_s")
 
 
