@@ -53,6 +53,9 @@ class RunInterrupted(Exception):
                "no checkpoint (this run cannot write one)")
         super().__init__(f"interrupted by {signal_name} at t = {t:.6g} s; {how}")
 
+    def __reduce__(self):  # picklable, for a batch's worker processes
+        return type(self), (self.signal, self.t, self.checkpointed)
+
 
 def scenario_hash(scenario) -> str:
     """SHA-256 of the resolved scenario's TOML text."""
@@ -158,6 +161,9 @@ def read_checkpoint(folder: Path, scenario) -> tuple[dict, dict[str, np.ndarray]
     path = Path(folder) / CHECKPOINT_NAME
     if not path.is_file():
         raise ResumeError(f"{folder}: no checkpoint ({CHECKPOINT_NAME}) to resume from")
+    if not (Path(folder) / "results.h5").is_file():
+        raise ResumeError(f"{folder}: no results.h5 beside {CHECKPOINT_NAME}: nothing to resume "
+                          "into")
     try:
         with np.load(io.BytesIO(path.read_bytes()), allow_pickle=False) as archive:
             arrays = {k: archive[k] for k in archive.files}

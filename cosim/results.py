@@ -202,7 +202,7 @@ class Recorder:
         self._residual_count = int(f["windows/residual_offsets"][-1])
         if "summary" in f:
             del f["summary"]
-        for name, group in f["snapshots"].items() if "snapshots" in f else []:
+        for group in f["snapshots"].values() if "snapshots" in f else []:
             self.snapshots[float(group.attrs["t"])] = {k: v[()] for k, v in group.items()}
         self.rollback(windows)
 

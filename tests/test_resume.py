@@ -214,6 +214,10 @@ def test_resume_refuses_another_scenario_and_a_damaged_checkpoint(tmp_path, caps
     assert code == 2, err
     assert f"{out / CHECKPOINT_NAME}: scenario_sha256 = " in err and "another scenario" in err
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+    (out / "results.h5").rename(tmp_path / "results.h5")
+    code, err = cli(capsys, out, "--resume")
+    assert code == 2 and f"{out}: no results.h5 beside {CHECKPOINT_NAME}" in err, err
+    (tmp_path / "results.h5").rename(out / "results.h5")
     (out / CHECKPOINT_NAME).write_bytes(b"not an archive")
     code, err = cli(capsys, out, "--resume")
     assert code == 2 and f"{out / CHECKPOINT_NAME}: not a readable checkpoint" in err, err
