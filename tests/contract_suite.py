@@ -10,8 +10,9 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
+import pytest
 
-from components.contract import Component
+from components.contract import Component, ComponentError
 from components.roles import StructuralRole, ThermalRole, WearFrontRole, WearRole
 
 ROLE_PROTOCOLS = {"structural": StructuralRole, "thermal": ThermalRole, "wear": WearRole,
@@ -106,6 +107,40 @@ def check_save_step_restore_step(comp: Component, set_inputs: Callable[[Componen
         assert np.array_equal(value, comp.get_outputs()[name]), name
 
 
+def check_serialize_round_trip(comp: Component, set_inputs: Callable[[Component, int], None],
+                               t0: float = 1.0, dt: float = 1e-2, first: int = 10) -> None:
+    """A state serialized to bytes and deserialized into a new token restores the state it was
+    saved at: stepping on from it gives bit-identical outputs (a checkpoint, cosim/checkpoint.py).
+    ``first``: the index of the first inputs (past those of the earlier checks: inputs grow with
+    it). A component that cannot serialize refuses with ComponentError."""
+    token = comp.save_state()
+    if not comp.can_serialize:
+        with pytest.raises(ComponentError, match="serialize"):
+            comp.serialize_state(token)
+        comp.release_state(token)
+        return
+    set_inputs(comp, first)
+    comp.do_step(t0, dt)
+    comp.save_state(token)
+    data = comp.serialize_state(token)
+    comp.release_state(token)
+    assert isinstance(data, bytes) and data
+    runs = []
+    for attempt in range(2):  # straight on, then from the deserialized state
+        if attempt:
+            copy = comp.deserialize_state(data)
+            comp.restore_state(copy)
+            comp.release_state(copy)
+        for k in (1, 2):
+            set_inputs(comp, first + k)
+            comp.do_step(t0 + k * dt, dt)
+        runs.append(comp.get_outputs())
+    for name, value in runs[0].items():
+        assert np.array_equal(value, runs[1][name]), name
+    with pytest.raises(ComponentError):
+        comp.deserialize_state(b"not a state")
+
+
 def check_role(comp, role: str, kind: str, cls: type) -> None:
     """The class declares its registry attributes, and the instance has its role's methods."""
     assert (cls.role, cls.kind) == (role, kind) and isinstance(comp, cls)
@@ -118,4 +153,5 @@ def check_contract(comp, role: str, kind: str, cls: type) -> None:
     check_role(comp, role, kind, cls)
     check_declares_ports(comp)
     check_save_step_restore_step(comp, example_inputs)
+    check_serialize_round_trip(comp, example_inputs)
 
