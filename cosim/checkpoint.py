@@ -19,8 +19,8 @@ a part. It is an ``.npz`` archive (no Python objects):
 
 A resume builds the scene anew, restores all of this and cuts ``results.h5`` back to the
 checkpoint's windows, so the resumed run writes what an uninterrupted one writes (to round-off:
-bit for bit on the same machine). Not supported (refused, and said when such a run starts): 3D
-scenes, cycle jumps and components that cannot serialize their state (an FMU without
+bit for bit on the same machine), in 2D and 3D. Not supported (refused, and said when such a
+run starts): cycle jumps and components that cannot serialize their state (an FMU without
 ``canSerializeFMUState``).
 """
 
@@ -64,8 +64,6 @@ def scenario_hash(scenario) -> str:
 
 def unsupported(scenario, master) -> str | None:
     """Why the run of ``scenario`` on ``master`` cannot be checkpointed, or None if it can."""
-    if scenario.get("geometry.dimension") == 3:
-        return "geometry.dimension = 3: checkpoints are not supported in 3D scenes"
     if scenario.get("cycle_jump.enabled"):
         return "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps"
     missing = master.cannot_serialize()

@@ -26,6 +26,7 @@ from cosim.run import run_scenario
 from cosim.run_folder import CHECKPOINT_NAME
 from cosim.scenario import load_scenario
 from tests.fmi2_point import build_point_fmu
+from tests.test_runs3d import COARSE_3D, QUIET
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "scenarios/glass.toml"
@@ -286,7 +287,22 @@ def test_an_fmu_that_cannot_serialize_its_state_says_so_at_start_and_refuses_res
     assert f"{out}: cannot resume: wear_slider cannot serialize its state" in err, err
 
 
-def test_3d_scenes_and_cycle_jumps_are_refused_naming_the_key():
+def test_a_3d_run_resumes_right_after_a_reassembly(tmp_path):
+    """The coarse 3D half model (tests/test_runs3d.py), stopped after its second ALE
+    re-assembly (at 1.79 s, measured), resumes to the uninterrupted run's results."""
+    overrides = ["loading.t_end=2.0", *QUIET, *COARSE_3D, "output.checkpoint_interval_s=1000",
+                 "ale.reassembly_threshold=1e-4"]
+    run_scenario(load_scenario(SCENARIO, overrides), tmp_path / "reference")
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted, match="interrupted by SIGTERM"):
+        run_scenario(load_scenario(SCENARIO, overrides), out, [_StopAfterReassembly(2)])
+    assert json.loads((out / "summary.json").read_text())["t_end_s"] < 2.0
+    summary = run_scenario(load_scenario(SCENARIO, overrides), out, resume=True)
+    assert summary["reassemblies"] == 2
+    assert_same_run(tmp_path / "reference", out)
+
+
+def test_cycle_jumps_are_refused_naming_the_key():
     class Master:
         def cannot_serialize(self):
             return []
@@ -298,7 +314,6 @@ def test_3d_scenes_and_cycle_jumps_are_refused_naming_the_key():
         return View()
 
     assert unsupported(scenario(), Master()) is None
-    assert unsupported(scenario(**{"geometry.dimension": 3}), Master()).startswith(
-        "geometry.dimension = 3: checkpoints are not supported in 3D")
+    assert unsupported(scenario(**{"geometry.dimension": 3}), Master()) is None
     assert unsupported(scenario(**{"cycle_jump.enabled": True}), Master()).startswith(
         "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps")

@@ -148,7 +148,7 @@ def _shared_keys() -> list[Key]:
         Key("output.checkpoint_interval_s", float, 30.0, "s",
             "wall-clock time between checkpoints (DIR/checkpoint.npz, the state `tribosim run "
             "--resume` goes on from); 0: after every window. SIGINT/SIGTERM also write one. "
-            "Not in 3D scenes or with cycle jumps", **NONNEG),
+            "Not with cycle jumps", **NONNEG),
     ]
 
 
