@@ -90,12 +90,13 @@ class Checkpointer:
     raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without a checkpoint."""
 
     def __init__(self, folder: Path, scenario, recorder, interval_s: float, stop: StopRequest,
-                 enabled: bool = True, wall_time_s: float = 0.0):
+                 enabled: bool = True, wall_time_s: float = 0.0, started: float | None = None):
         self.path = Path(folder) / CHECKPOINT_NAME
         self.hash, self.recorder, self.stop = scenario_hash(scenario), recorder, stop
         self.interval_s, self.enabled = float(interval_s), enabled
         self.wall_before = wall_time_s  # wall time (s) of the runs resumed from
-        self.started = self.last = time.perf_counter()
+        self.last = time.perf_counter()
+        self.started = self.last if started is None else started  # perf_counter at the start
         self.written = 0
 
     def __call__(self, master) -> None:

@@ -84,7 +84,8 @@ def _run(scenario, out: Path, observers, stop: StopRequest, resume: bool = False
         print(f"tribosim: warning: {cannot}", file=sys.stderr, flush=True)
     checkpoints = Checkpointer(out, scenario, recorder, scenario.get("output.checkpoint_interval_s"),
                                stop, enabled=not cannot,
-                               wall_time_s=state[0]["wall_time_s"] if state else 0.0)
+                               wall_time_s=state[0]["wall_time_s"] if state else 0.0,
+                               started=started)
     master.on_commit.append(checkpoints)
     error, write_failed, end, jumps, interrupted = None, False, None, None, None
     try:
