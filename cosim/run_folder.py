@@ -126,6 +126,10 @@ def claim(out: str | Path, overwrite: bool = False, resume: bool = False) -> Run
         if resume:
             check_resumable(folder)
         elif state != "empty":
+            if not overwrite and (folder / CHECKPOINT_NAME).exists():
+                raise RunFolderError(f"{folder}: holds an interrupted or killed run with a "
+                                     f"checkpoint ({CHECKPOINT_NAME}); use --resume to go on with "
+                                     "it, --overwrite to replace it, or choose another --out")
             if not overwrite:
                 what = ("a finished run (summary.json)" if state == "finished" else
                         "the outputs of a run that did not finish (results.h5 without summary.json)")

@@ -211,6 +211,9 @@ def test_resume_refuses_another_scenario_and_a_damaged_checkpoint(tmp_path, caps
     out = tmp_path / "run"
     with pytest.raises(RunInterrupted):  # stopped in its first window, with a checkpoint
         run_scenario(load_scenario(SCENARIO, SHORT), out, [_Signal(signal.SIGINT)])
+    code, err = cli(capsys, out)  # without --resume
+    assert code == 2 and f"{out}: holds an interrupted or killed run with a checkpoint " \
+        f"({CHECKPOINT_NAME}); use --resume to go on with it" in err, err
     code, err = cli(capsys, out, "--resume", overrides=SHORT + ["loading.frequency=0.3"])
     assert code == 2, err
     assert f"{out / CHECKPOINT_NAME}: scenario_sha256 = " in err and "another scenario" in err
