@@ -64,8 +64,6 @@ def scenario_hash(scenario) -> str:
 
 def unsupported(scenario, master) -> str | None:
     """Why the run of ``scenario`` on ``master`` cannot be checkpointed, or None if it can."""
-    if scenario.get("cycle_jump.enabled"):
-        return "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps"
     missing = master.cannot_serialize()
     if missing:
         return (f"{', '.join(missing)} cannot serialize its state (no canGetAndSetFMUState or "
@@ -87,7 +85,9 @@ class StopRequest:
 class Checkpointer:
     """Master hook (``Master.on_commit``) that writes the checkpoint of ``folder`` when one is
     due (every ``interval_s`` of wall time) and, once ``stop`` has a signal, writes one and
-    raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without a checkpoint."""
+    raises :class:`RunInterrupted`; ``enabled`` false: only the latter, without a checkpoint.
+    With ``boundaries`` set (cycle jumps) the hook does nothing: the driver calls
+    :meth:`boundary` where its own state can be saved (between cycles)."""
 
     def __init__(self, folder: Path, scenario, recorder, interval_s: float, stop: StopRequest,
                  enabled: bool = True, wall_time_s: float = 0.0, started: float | None = None):
@@ -97,20 +97,30 @@ class Checkpointer:
         self.wall_before = wall_time_s  # wall time (s) of the runs resumed from
         self.last = time.perf_counter()
         self.started = self.last if started is None else started  # perf_counter at the start
-        self.written = 0
+        self.written, self.boundaries = 0, False
 
     def __call__(self, master) -> None:
+        if not self.boundaries:
+            self.boundary(master)
+
+    def boundary(self, master, driver=None) -> None:
+        """Write a checkpoint if one is due or a signal came (with ``driver()``'s (meta, arrays):
+        the state of what drives the master, stored under ``meta["driver"]``), and raise
+        :class:`RunInterrupted` after a signal."""
         stop = self.stop.signal
         if self.enabled and (stop or time.perf_counter() - self.last >= self.interval_s):
-            self.write(master)
+            self.write(master, driver)
         if stop:
             raise RunInterrupted(stop, master.time, self.enabled)
 
-    def write(self, master) -> None:
+    def write(self, master, driver=None) -> None:
         """Flush results.h5 and write the checkpoint of the present state atomically."""
         t0 = time.perf_counter()
         self.recorder.flush()
         meta, arrays = master.run_state()
+        if driver is not None:
+            meta["driver"], more = driver()
+            arrays.update(more)
         meta.update(version=VERSION, scenario_sha256=self.hash, t_s=master.time,
                     wall_time_s=self.wall_before + t0 - self.started,
                     results_windows=len(master.windows))

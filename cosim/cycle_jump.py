@@ -101,8 +101,11 @@ class CycleJumps:
     """Drives ``master`` (started by :meth:`run`) through the cycles of ``scene`` with jumps,
     recording each accepted block with ``recorder`` (:class:`cosim.results.Recorder`)."""
 
-    def __init__(self, scene, master, recorder):
+    def __init__(self, scene, master, recorder, checkpoints=None):
         g = scene.scenario.get
+        self.checkpoints = checkpoints  # cosim.checkpoint.Checkpointer: saved between cycles
+        if checkpoints is not None:
+            checkpoints.boundaries = True
         self.scene, self.master, self.recorder = scene, master, recorder
         self.kinematics = kinematics_from_scenario(g)
         self.target = int(g("loading.cycles"))
@@ -140,14 +143,22 @@ class CycleJumps:
         return {f: out[f] for f in self.fields}
 
     # -- the loop -------------------------------------------------------------------------
-    def run(self) -> dict:
-        """Run from t = 0 to ``loading.cycles`` cycles; returns :meth:`summary`."""
+    def run(self, resume: tuple[dict, dict] | None = None) -> dict:
+        """Run from t = 0 to ``loading.cycles`` cycles; returns :meth:`summary`. ``resume``: go
+        on from a checkpoint's (meta, arrays) (:mod:`cosim.checkpoint`) instead."""
         m, k = self.master, self.kinematics
         try:
             m.start(0.0)
-            m.advance(k.t_slide)
-            t_cycle, length, pending, previous, rejected_here = k.t_slide, 1, None, None, 0
+            if resume is None:
+                m.advance(k.t_slide)
+                t_cycle, length, pending, previous, rejected_here = k.t_slide, 1, None, None, 0
+            else:  # the pending jump's tokens first: deserializing rebuilds their geometry
+                t_cycle, length, pending, previous, rejected_here = self._load(*resume)
+                m.load_run_state(*resume)
             while self.cycles < self.target:
+                if self.checkpoints is not None:
+                    self.checkpoints.boundary(m, lambda: self._state(
+                        t_cycle, length, pending, previous, rejected_here))
                 start = {f: m.fields[f].copy() for f in self.fields}
                 m.add_events([t for t in k.events(t_cycle + k.period) if t > t_cycle])
                 self._p_integral = 0.0
@@ -194,6 +205,51 @@ class CycleJumps:
         finally:
             m.release_states()
         return self.summary()
+
+    # -- checkpoints (cosim/checkpoint.py): the loop's state between two cycles ---------------
+    def _state(self, t_cycle: float, length: int, pending: _Pending | None, previous,
+               rejected_here: int) -> tuple[dict, dict[str, np.ndarray]]:
+        """The loop's state as (JSON-able values, arrays ``jump.*``), with the pending jump's
+        master checkpoint (serialized tokens) and the rows of ``/cycle_jump`` recorded."""
+        arrays = {f"jump.offset.{f}": np.asarray(v) for f, v in self.scene.offsets.items()}
+        meta = {"t_cycle": t_cycle, "length": length, "rejected_here": rejected_here,
+                "cycles": self.cycles, "simulated": self.simulated, "rejected": self.rejected,
+                "lengths": list(self.lengths), "just_rejected": self._just_rejected,
+                "rows": self.recorder.rows("cycle_jump"), "previous": previous is not None,
+                "pending": None}
+        if previous is not None:
+            arrays.update({f"jump.previous.{f}": v for f, v in previous[0].items()})
+            arrays["jump.previous_p"] = previous[1]
+        if pending is not None:
+            master_meta, more = self.master.checkpoint_state(pending.checkpoint, "jump.pending")
+            arrays.update(more)
+            arrays.update({f"jump.pending_offset.{f}": np.asarray(v)
+                           for f, v in pending.offsets.items()})
+            arrays.update({f"jump.pending_increment.{f}": v for f, v in pending.increment.items()})
+            meta["pending"] = {"master": master_meta, "cycles": pending.cycles,
+                               "t_cycle": pending.t_cycle, "windows": pending.windows}
+        return meta, arrays
+
+    def _load(self, meta: dict, arrays: dict):
+        """Take back a :meth:`_state` (``meta["driver"]``); returns the loop's locals."""
+        d = meta["driver"]
+
+        def table(prefix: str) -> dict[str, np.ndarray]:
+            return {k[len(prefix):]: np.array(v) for k, v in arrays.items() if k.startswith(prefix)}
+
+        self.scene.offsets = table("jump.offset.")
+        self.cycles, self.simulated, self.rejected = d["cycles"], d["simulated"], d["rejected"]
+        self.lengths, self._just_rejected = list(d["lengths"]), d["just_rejected"]
+        previous = (table("jump.previous."), np.array(arrays["jump.previous_p"])) \
+            if d["previous"] else None
+        pending = None
+        if d["pending"] is not None:
+            p = d["pending"]
+            pending = _Pending(self.master.load_checkpoint_state(p["master"], arrays,
+                                                                 "jump.pending"),
+                               p["cycles"], p["t_cycle"], table("jump.pending_offset."),
+                               table("jump.pending_increment."), p["windows"])
+        return d["t_cycle"], d["length"], pending, previous, d["rejected_here"]
 
     def _next_length(self, length: int, error: float, grow: bool = True) -> int:
         """Length of the next block after one of ``length`` cycles with error estimate ``error``

@@ -51,6 +51,7 @@ class Recorder:
     def __init__(self, scene, path: Path, flush_every: int = 50, resume_windows: int | None = None):
         self.scene, self.path, self.flush_every = scene, Path(path), flush_every
         self.resume_windows = resume_windows  # go on in the file after this many windows
+        self.resume_rows: dict[str, int] = {}  # and this many rows of append_rows' groups
         self.snapshot_times = sorted(scene.scenario.get("output.snapshots"))
         self.snapshots: dict[float, dict[str, np.ndarray]] = {}
         self._rows: list[dict] = []  # buffered windows, written every flush_every
@@ -202,6 +203,11 @@ class Recorder:
         self._residual_count = int(f["windows/residual_offsets"][-1])
         if "summary" in f:
             del f["summary"]
+        for group, rows in self.resume_rows.items():
+            if group in f and rows == 0:
+                del f[group]
+            for ds in f[group].values() if group in f else []:
+                ds.resize((rows, *ds.shape[1:]))
         for group in f["snapshots"].values() if "snapshots" in f else []:
             self.snapshots[float(group.attrs["t"])] = {k: v[()] for k, v in group.items()}
         self.rollback(windows)
@@ -220,6 +226,11 @@ class Recorder:
             ds.resize((ds.shape[0] + 1, *ds.shape[1:]))
             ds[-1] = value
         f.flush()
+
+    def rows(self, group: str) -> int:
+        """How many rows :meth:`append_rows` has written to ``group`` (0: none)."""
+        f = self._h5
+        return next((ds.shape[0] for ds in f[group].values()), 0) if group in f else 0
 
     def close(self, flush: bool = True) -> None:
         """Write what is buffered (unless not ``flush``: after a failed write) and close the file."""

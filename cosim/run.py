@@ -79,6 +79,8 @@ def _run(scenario, out: Path, observers, stop: StopRequest, resume: bool = False
             scene.terminate()
             raise
         recorder.resume_windows = state[0]["results_windows"]
+        if "driver" in state[0]:  # cycle jumps
+            recorder.resume_rows = {"cycle_jump": state[0]["driver"]["rows"]}
     elif cannot:
         cannot = f"no checkpoints, this run cannot be resumed: {cannot}"
         print(f"tribosim: warning: {cannot}", file=sys.stderr, flush=True)
@@ -91,8 +93,8 @@ def _run(scenario, out: Path, observers, stop: StopRequest, resume: bool = False
     try:
         try:
             if scenario.get("cycle_jump.enabled"):
-                jumps = CycleJumps(scene, master, recorder)
-                jumps.run()
+                jumps = CycleJumps(scene, master, recorder, checkpoints)
+                jumps.run(resume=state)
             else:
                 master.run(0.0, end_time(scenario.get), resume=state)
         except CouplingError as exc:
