@@ -19,9 +19,12 @@ a part. It is an ``.npz`` archive (no Python objects):
 
 A resume builds the scene anew, restores all of this and cuts ``results.h5`` back to the
 checkpoint's windows, so the resumed run writes what an uninterrupted one writes (to round-off:
-bit for bit on the same machine), in 2D and 3D. Not supported (refused, and said when such a
-run starts): cycle jumps and components that cannot serialize their state (an FMU without
-``canSerializeFMUState``).
+bit for bit on the same machine), in 2D and 3D. With cycle jumps (:mod:`cosim.cycle_jump`)
+checkpoints are written between cycles only (a signal stops the run at the cycle's end) and hold
+the jump loop's state under ``meta["driver"]`` and ``jump.*`` (the extrapolated offsets, the last
+cycle's increment and pressure, a pending jump's master checkpoint as serialized tokens); the
+``/cycle_jump`` rows are cut back too. Not supported (refused, and said when such a run starts):
+components that cannot serialize their state (an FMU without ``canSerializeFMUState``).
 """
 
 from __future__ import annotations

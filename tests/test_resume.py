@@ -20,12 +20,14 @@ import h5py
 import numpy as np
 import pytest
 
-from cosim.checkpoint import RunInterrupted, unsupported
+from cosim.checkpoint import RunInterrupted
+from cosim.cycle_jump import CycleJumps
 from cosim.cli import main
 from cosim.run import run_scenario
 from cosim.run_folder import CHECKPOINT_NAME
-from cosim.scenario import load_scenario
+from cosim.scenario import load_scenario, loads_scenario
 from tests.fmi2_point import build_point_fmu
+from tests.test_cycle_jump import fretting
 from tests.test_runs3d import COARSE_3D, QUIET
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -305,18 +307,54 @@ def test_a_3d_run_resumes_right_after_a_reassembly(tmp_path):
     assert_same_run(tmp_path / "reference", out)
 
 
-def test_cycle_jumps_are_refused_naming_the_key():
-    class Master:
-        def cannot_serialize(self):
-            return []
+class _RejectAfter20(CycleJumps):
+    """Cycle jumping that rejects the first jump it judges once 20 cycles are reached (from the
+    counters a checkpoint restores), so a resumed run rolls back to a deserialized jump."""
 
-    def scenario(**values):
-        class View:
-            def get(self, key):
-                return values.get(key)
-        return View()
+    def change(self, previous, increment, p):
+        e = super().change(previous, increment, p)
+        if self.rejected == 0 and self.cycles >= 20 and self.simulated > self.start_cycles:
+            return 10 * self.tolerance
+        return e
 
-    assert unsupported(scenario(), Master()) is None
-    assert unsupported(scenario(**{"geometry.dimension": 3}), Master()) is None
-    assert unsupported(scenario(**{"cycle_jump.enabled": True}), Master()).startswith(
-        "cycle_jump.enabled = true: checkpoints are not supported with cycle jumps")
+
+class _StopAt:
+    """Observer that sends this process SIGTERM after window ``n``."""
+
+    def __init__(self, n: int):
+        self.n = n
+
+    def start(self, master):
+        pass
+
+    def finish(self, master):
+        pass
+
+    def window(self, master, record):
+        if len(master.windows) == self.n:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+
+def test_cycle_jumps_resume_between_cycles_with_a_pending_jump(tmp_path, monkeypatch):
+    """McColl's fretting pair with cycle jumps (tests/test_cycle_jump.py, 40 cycles), stopped
+    after window 250 (t = 7 s, 23 cycles reached, a jump pending: the stop waits for the cycle's
+    end), resumes to the uninterrupted run; the jump judged next is rejected and rolled back to
+    the pending jump's deserialized state."""
+    monkeypatch.setattr("cosim.run.CycleJumps", _RejectAfter20)
+    keys = fretting(40, True, "cycle_jump.output_cycles=[12.0]",
+                    "output.checkpoint_interval_s=1000", elements=2)
+    reference = run_scenario(loads_scenario("", "jumps", keys), tmp_path / "reference")
+    assert reference["cycle_jump"]["rejected"] == 1
+    out = tmp_path / "run"
+    with pytest.raises(RunInterrupted, match="interrupted by SIGTERM at t = 7 s"):
+        run_scenario(loads_scenario("", "jumps", keys), out, [_StopAt(250)])
+    with np.load(out / CHECKPOINT_NAME) as archive:
+        driver = json.loads(str(archive["meta"]))["driver"]
+    assert driver["pending"] is not None and driver["rejected"] == 0 and driver["cycles"] >= 20
+    early = (out / CHECKPOINT_NAME).read_bytes()
+    run_scenario(loads_scenario("", "jumps", keys), out, resume=True)
+    assert_same_run(tmp_path / "reference", out)
+    (out / CHECKPOINT_NAME).write_bytes(early)  # as if killed at the end: rows past it go
+    (out / "summary.json").unlink()
+    run_scenario(loads_scenario("", "jumps", keys), out, resume=True)
+    assert_same_run(tmp_path / "reference", out)

@@ -147,8 +147,8 @@ def _shared_keys() -> list[Key]:
         Key("output.figures", bool, True, "", "write PNG figures"),
         Key("output.checkpoint_interval_s", float, 30.0, "s",
             "wall-clock time between checkpoints (DIR/checkpoint.npz, the state `tribosim run "
-            "--resume` goes on from); 0: after every window. SIGINT/SIGTERM also write one. "
-            "Not with cycle jumps", **NONNEG),
+            "--resume` goes on from); 0: after every window (with cycle jumps: every cycle). "
+            "SIGINT/SIGTERM also write one", **NONNEG),
     ]
 
 
