@@ -2,7 +2,7 @@
 SIGTERM) after a checkpoint goes on from it and writes what an uninterrupted run writes; the
 refusals name the path and the key.
 
-Every run is the glass scene at level 0 up to 2 s (half a second of sliding). What is compared:
+Every run is the glass scene at level 0 up to 2.5 s (one second of sliding). What is compared:
 every dataset of results.h5 but ``windows/seconds`` (wall time), to 1e-12 of the dataset's
 largest magnitude (measured: equal bit for bit), and every summary value but the wall times,
 timings and checkpoint count.
@@ -32,8 +32,8 @@ from tests.test_runs3d import COARSE_3D, QUIET
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = "scenarios/glass.toml"
-SHORT = ["mesh.level=0", "loading.t_end=2.0", "output.snapshots=[2.0]", "output.figures=false",
-         "output.vtu=false", "output.checkpoint_interval_s=0.3"]
+SHORT = ["mesh.level=0", "loading.t_end=2.5", "output.snapshots=[2.0]", "output.figures=false",
+         "output.vtu=false", "output.checkpoint_interval_s=0.1"]
 #: re-assemblies from t = 1.54 s every few windows, re-meshes from the second on (measured): the
 #: moved meshes and the re-meshed references must come back on resume
 ALE = SHORT + ["ale.reassembly_threshold=1e-4", "ale.remesh_quality=0.99997"]
@@ -131,7 +131,7 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_results(re
     assert not (out / "summary.json").exists()
     with np.load(out / CHECKPOINT_NAME) as archive:  # a checkpoint before the end
         meta = json.loads(str(archive["meta"]))
-    assert 1.55 <= meta["t_s"] < 2.0 and meta["acceleration"] > 0  # IQN-ILS reuses windows
+    assert 1.55 <= meta["t_s"] < 2.5 and meta["acceleration"] > 0  # IQN-ILS reuses windows
     code, err = cli(capsys, out, "--resume")
     assert code == 0, err
     assert_same_run(reference / "short", out)
