@@ -65,8 +65,8 @@ def scenario_hash(scenario) -> str:
     return hashlib.sha256(scenario.to_toml().encode()).hexdigest()
 
 
-def unsupported(scenario, master) -> str | None:
-    """Why the run of ``scenario`` on ``master`` cannot be checkpointed, or None if it can."""
+def unsupported(master) -> str | None:
+    """Why the run on ``master`` cannot be checkpointed, or None if it can."""
     missing = master.cannot_serialize()
     if missing:
         return (f"{', '.join(missing)} cannot serialize its state (no canGetAndSetFMUState or "

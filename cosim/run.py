@@ -69,7 +69,7 @@ def _run(scenario, out: Path, observers, stop: StopRequest, resume: bool = False
     except ValueError:  # e.g. a component without rollback in an iterative scheme
         scene.terminate()
         raise
-    cannot, state = unsupported(scenario, master), None
+    cannot, state = unsupported(master), None
     if resume:
         try:
             if cannot:
