@@ -2,7 +2,9 @@
 
 The run folder is claimed first (:func:`cosim.run_folder.claim`: locked while the run writes it;
 a folder holding a run is refused unless ``overwrite``). ``summary.json`` keys (SI units):
-``status`` ("ok" or "failed"), ``error`` (if failed), ``wall_time_s``, ``windows``,
+``status`` ("ok", "failed" or "interrupted": SIGINT/SIGTERM, with ``signal`` its name),
+``error`` (if failed or interrupted), ``wall_time_s`` (with the runs resumed from),
+``checkpoints`` (how many this process wrote), ``windows``,
 ``rejected_windows``, ``iterations_mean``, ``iterations_max``, ``components`` (the names
 created), ``component_types`` (name -> class, e.g. which thermal or structural model filled the
 role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``, ``max_wear_slider_m``,
@@ -13,7 +15,7 @@ role), ``midpoint_wear_slider_m``, ``midpoint_wear_base_m``, ``max_wear_slider_m
 validity checks') and ``validity`` (:mod:`cosim.validity`), the tribometer keys of
 :mod:`cosim.tribometer` (``normal_control``, ``motion``, ``cycles_reached``,
 ``cycles_simulated``, ``duty_ratio``, ``cycle_jump``), ``timings_s`` (set-up, each component,
-acceleration, rollback, recording, figures).
+acceleration, rollback, recording, checkpoint, figures).
 
 With ``coupling.fmu_timeout_s`` > 0 the FMU watchdog (:mod:`components.fmi.watchdog`) watches
 the run from the scene's build to the components' termination: an FMU call that does not
@@ -21,12 +23,13 @@ return within it ends the process (exit 1) after :func:`_end_hung_run` has flush
 ``results.h5`` (every accepted window) and written a ``summary.json`` with ``status =
 "failed"``, the error, and what the master had recorded (``windows``, ``rejected_windows``,
 ``t_end_s``, ``components``, ``warnings``, ``wall_time_s``, ``timings_s``; no wear or audit
-values: the fields were mid-window).
+values: the fields were mid-window). Such a run is not resumed (its status is "failed").
 """
 
 from __future__ import annotations
 
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -36,31 +39,39 @@ from components.fmi.watchdog import watch
 from components.kinematics import end_time
 
 from . import validity
+from .checkpoint import (Checkpointer, RunInterrupted, StopRequest, read_checkpoint, signals_to,
+                         unsupported)
 from .cycle_jump import CycleJumps
 from .post import audits
 from .master import CouplingError, Master
 from .results import Recorder, write_summary
-from .run_folder import OutputWriteError, claim, write_text
+from .run_folder import CHECKPOINT_NAME, OutputWriteError, ResumeError, claim, write_text
 from .scene import GROUPS, build_scene
 from .tribometer import tribometer_summary
 
 
-def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = False) -> dict:
+def run_scenario(scenario, out: str | Path, observers=(), overwrite: bool = False,
+                 resume: bool = False) -> dict:
     """Run ``scenario`` and write its results into the folder ``out``; returns the summary.
 
     The folder is locked for the run (RunFolderError, before anything is written, if another run
     holds it, or if it holds a run and not ``overwrite``). A failed coupling (CouplingError) or a
     failed write (OutputWriteError: disk full) still writes what it can and a summary with
-    ``status = "failed"``, then raises.
+    ``status = "failed"``, then raises. Checkpoints are written as :mod:`cosim.checkpoint` says;
+    SIGINT or SIGTERM stops the run after the present window with a checkpoint and a summary
+    with ``status = "interrupted"``, then raises RunInterrupted. ``resume``: go on with the
+    interrupted or killed run ``out`` holds from its checkpoint (ResumeError if it cannot).
     """
-    with claim(out, overwrite):  # refuses "" before it becomes "."
+    stop = StopRequest()  # from here a signal stops the run after a window (none before one)
+    with signals_to(stop), claim(out, overwrite, resume):  # refuses "" before it becomes "."
         run = {"out": Path(out), "started": time.perf_counter()}  # for the FMU watchdog
         with watch(scenario.get("coupling.fmu_timeout_s"), lambda message: _end_hung_run(
                 message, **run), "coupling.fmu_timeout_s"):
-            return _run(scenario, Path(out), observers, run)
+            return _run(scenario, Path(out), observers, stop, run, resume)
 
 
-def _run(scenario, out: Path, observers, run: dict) -> dict:
+def _run(scenario, out: Path, observers, stop: StopRequest, run: dict,
+         resume: bool = False) -> dict:
     """The run; ``run`` gets the scene, recorder and master as they are made (for
     :func:`_end_hung_run`)."""
     started = run["started"]
@@ -74,18 +85,41 @@ def _run(scenario, out: Path, observers, run: dict) -> dict:
         scene.terminate()
         raise
     run.update(scene=scene, recorder=recorder, master=master, setup_s=setup_s)
-    error, write_failed, end, jumps = None, False, None, None
+    cannot, state = unsupported(master), None
+    if resume:
+        try:
+            if cannot:
+                raise ResumeError(f"{out}: cannot resume: {cannot}")
+            state = read_checkpoint(out, scenario)
+        except ResumeError:
+            scene.terminate()
+            raise
+        recorder.resume_windows = state[0]["results_windows"]
+        if "driver" in state[0]:  # cycle jumps
+            recorder.resume_rows = {"cycle_jump": state[0]["driver"]["rows"]}
+    elif cannot:
+        cannot = f"no checkpoints, this run cannot be resumed: {cannot}"
+        print(f"tribosim: warning: {cannot}", file=sys.stderr, flush=True)
+    checkpoints = Checkpointer(out, scenario, recorder,
+                               scenario.get("output.checkpoint_interval_s"), stop,
+                               enabled=not cannot,
+                               wall_time_s=state[0]["wall_time_s"] if state else 0.0,
+                               started=started)
+    master.on_commit.append(checkpoints)
+    error, write_failed, end, jumps, interrupted = None, False, None, None, None
     try:
         try:
             if scenario.get("cycle_jump.enabled"):
-                jumps = CycleJumps(scene, master, recorder)
-                jumps.run()
+                jumps = CycleJumps(scene, master, recorder, checkpoints)
+                jumps.run(resume=state)
             else:
-                master.run(0.0, end_time(scenario.get))
+                master.run(0.0, end_time(scenario.get), resume=state)
         except CouplingError as exc:
             error = str(exc)
         except OutputWriteError as exc:
             error, write_failed = str(exc), True
+        except RunInterrupted as exc:
+            interrupted = exc
         if not write_failed:
             try:
                 recorder.flush()
@@ -95,11 +129,18 @@ def _run(scenario, out: Path, observers, run: dict) -> dict:
     finally:
         scene.terminate()
     summary = summarize(scene, master, recorder, error, end, jumps.summary() if jumps else None)
+    if cannot:
+        summary["warnings"].append(cannot)
+    if interrupted is not None and error is None:
+        summary = {"status": "interrupted", "error": str(interrupted),
+                   "signal": interrupted.signal, **{k: v for k, v in summary.items()
+                                                    if k != "status"}}
+    summary["checkpoints"] = checkpoints.written
     summary["timings_s"] = {"setup": setup_s, **master.timings}
     recorder.close(flush=not write_failed)
     h5 = out / "results.h5"
     try:
-        if error is None and scenario.get("output.figures"):
+        if summary["status"] == "ok" and scenario.get("output.figures"):
             t0 = time.perf_counter()
             if scenario.get("geometry.dimension") == 3:
                 from .post.figures3d import run_figures_3d as run_figures
@@ -108,7 +149,7 @@ def _run(scenario, out: Path, observers, run: dict) -> dict:
 
             run_figures(h5, out)
             summary["timings_s"]["figures"] = time.perf_counter() - t0
-        if error is None and scenario.get("output.vtu"):
+        if summary["status"] == "ok" and scenario.get("output.vtu"):
             t0 = time.perf_counter()
             if scenario.get("geometry.dimension") == 3:
                 from .post.figures3d import write_vtu_3d as write_vtu
@@ -121,14 +162,18 @@ def _run(scenario, out: Path, observers, run: dict) -> dict:
         error = f"{out}: cannot write the figures or VTU files ({exc.strerror or exc})"
         summary.update(status="failed", error=error)
         write_failed = True
-    summary["wall_time_s"] = time.perf_counter() - started
+    summary["wall_time_s"] = checkpoints.wall_time()
     if not write_failed:
         write_summary(h5, summary)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    if summary["status"] == "ok":
+        (out / CHECKPOINT_NAME).unlink(missing_ok=True)  # a finished run has nothing to resume
     if write_failed:
         raise OutputWriteError(error)
     if error is not None:
         raise CouplingError(error)
+    if interrupted is not None:
+        raise interrupted
     return summary
 
 

@@ -97,7 +97,8 @@ def test_a_segfaulting_and_a_hung_member_fail_alone_and_the_table_says_why(
 
 def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
     """One run, by the command line in its own process (the watchdog ends the process): exit 1,
-    a one-line error naming the FMU, the function and the key, no traceback; summary.json and
+    a one-line error naming the FMU, the function and the key after the warnings (this FMU
+    cannot serialize its state: no checkpoints), no traceback; summary.json and
     results.h5 (readable, every window before the hang) written."""
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "cosim.cli", "run", str(faulty["hang"]), "--out", str(out),
@@ -106,7 +107,9 @@ def test_the_fmu_watchdog_ends_a_hung_run_after_flushing(tmp_path, faulty):
                           cwd=Path(__file__).resolve().parent.parent)
     assert done.returncode == 1, done.stderr
     windows, fmu = HUNG_WINDOWS, faulty["hang"].parent / "point_archard_hang.fmu"
-    assert done.stderr == (
+    *before, last = done.stderr.splitlines(keepends=True)
+    assert all(line.startswith("tribosim: warning: ") for line in before), done.stderr
+    assert last == (
         f"tribosim: error: wear FMU 'wear_slider' ({fmu}): fmi2DoStep did not return within "
         "coupling.fmu_timeout_s = 0.5 s; the run was ended; "
         f"results.h5 holds {windows} windows up to t = {windows * DT:g} s\n")
