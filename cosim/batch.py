@@ -30,6 +30,12 @@ watchdog, ``coupling.fmu_timeout_s``) is reported with that summary. The compari
 :mod:`cosim.post.histories`.
 Runs go through :mod:`cosim.executor`: a local process pool (``workers``), or with ``scheduler``
 (a Dask distributed scheduler address) that cluster.
+
+Ctrl-C (SIGINT) stops a local batch cleanly: no run is started any more, each running run stops
+after its present window with a checkpoint and ``status = "interrupted"`` (resume it with
+``tribosim run SCENARIO --out DIR/<run> --resume`` and the run's ``--set`` overrides), the
+comparison is written with the runs done, the interrupted ones and ``not run: the batch was
+interrupted`` for the others, and :class:`BatchInterrupted` is raised (exit 130).
 """
 
 from __future__ import annotations
@@ -178,13 +184,22 @@ def _toml(value) -> str:
     return repr(value)
 
 
+class BatchInterrupted(KeyboardInterrupt):
+    """Ctrl-C stopped the batch; the comparison holds what was done (the message says where)."""
+
+
 def execute(run: Run, out: str) -> dict:
-    """Run one batch member in this process; never raises (a failure is a summary)."""
+    """Run one batch member in this process; never raises (a failure is a summary, an
+    interrupted run the summary it wrote)."""
+    from .checkpoint import RunInterrupted
     from .run import run_scenario
 
     started = time.perf_counter()
     try:
         summary = run_scenario(load_scenario(run.scenario, run.overrides), Path(out) / run.name)
+    except RunInterrupted as exc:
+        summary = {**_written_summary(Path(out) / run.name), "status": "interrupted",
+                   "error": str(exc)}
     except Exception as exc:  # noqa: BLE001 -- reported per run, the batch goes on
         summary = {"status": "failed", "error": f"{type(exc).__name__}: {exc}",
                    "wall_time_s": time.perf_counter() - started}
@@ -219,22 +234,38 @@ def run_batch(path: str | Path, out: str | Path, workers: int = 2,
             if progress is not None:
                 progress(len(rows), len(runs), row)
 
-        run_tasks([Task(execute, (run, str(out))) for run in runs], finished, workers, scheduler,
-                  batch.timeout_s)
+        try:
+            run_tasks([Task(execute, (run, str(out))) for run in runs], finished, workers,
+                      scheduler, batch.timeout_s)
+        except KeyboardInterrupt:
+            ordered = [rows.get(run.name) or _row(run, {"status": "failed", "error": NOT_RUN})
+                       for run in runs]
+            write_comparison(ordered, runs, out)
+            done = sum(row.get("status") == "ok" for row in ordered)
+            raise BatchInterrupted(f"batch interrupted: {done} of {len(runs)} runs done; the "
+                                   f"table is in {out / 'comparison.csv'}") from None
         ordered = [rows[run.name] for run in runs]
         write_comparison(ordered, runs, out)
         return ordered
+
+
+NOT_RUN = "not run: the batch was interrupted"
 
 
 def _failed_row(run: Run, folder: Path, error: str) -> dict:
     """The row of a run whose process ended without a summary returned (``error``: why, e.g.
     ``crashed: signal 11 (SIGSEGV)``): the ``summary.json`` it wrote before it ended, if any
     (its folder was empty when the batch began), else the error alone."""
-    try:
-        summary = json.loads((folder / "summary.json").read_text())
-    except (OSError, ValueError):
-        summary = {}
+    summary = _written_summary(folder)
     return _row(run, {**summary, "status": "failed", "error": summary.get("error") or error})
+
+
+def _written_summary(folder: Path) -> dict:
+    """The ``summary.json`` a run wrote into ``folder`` ({} if none or unreadable)."""
+    try:
+        return json.loads((folder / "summary.json").read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:
@@ -244,7 +275,7 @@ def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:
 
     def cell(row, column, key, factor):
         value = row.get(key)
-        if value is None or factor is None or row.get("status") != "ok":
+        if value is None or factor is None or row.get("status") not in ("ok", "interrupted"):
             return value if value is not None else ""
         return value * factor
 
@@ -260,7 +291,8 @@ def write_comparison(rows: list[dict], runs: list[Run], out: Path) -> None:
         text = [f"{v:.4g}" if isinstance(v, float) else str(v) for v in values[:-2]]
         lines.append("| " + " | ".join(text + [str(len(row.get("warnings", [])))]) + " |")
     failed = [row for row in rows if row.get("status") != "ok"]
-    lines += ["", *(f"- **{row['run']} failed**: {row.get('error', '')}" for row in failed)]
+    lines += ["", *(f"- **{row['run']} {row.get('status', 'failed')}**: {row.get('error', '')}"
+                    for row in failed)]
     lines += [f"- {row['run']}: warning: {w}" for row in rows for w in row.get("warnings", [])]
     (out / "comparison.md").write_text("\n".join(lines).rstrip() + "\n")
     ok = [row for row in rows if row.get("status") == "ok"]

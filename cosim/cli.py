@@ -280,8 +280,8 @@ def main(argv: list[str] | None = None) -> int:
     except RunInterrupted as exc:
         print(f"tribosim: {exc}", file=sys.stderr)
         return 130
-    except KeyboardInterrupt:  # Ctrl-C before a run took over SIGINT, or outside a run
-        print("tribosim: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # Ctrl-C outside a run, or a batch (BatchInterrupted)
+        print(f"tribosim: {exc or 'interrupted'}", file=sys.stderr)
         return 130
 
 

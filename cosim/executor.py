@@ -45,6 +45,7 @@ from typing import Any
 THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 CRASHED = "crashed: "  # the beginning of the error of a task whose process died
 EXIT_WAIT_S = 5.0  # how long a worker process whose pipe was closed is given to end (s)
+INTERRUPTED = "interrupted (SIGINT)"  # the error of a task that Ctrl-C stopped
 
 
 @dataclass(frozen=True)
@@ -97,10 +98,11 @@ def _text(exc: BaseException) -> str:
 
 def _serve(conn) -> None:
     """The loop of a worker process: run each task received on ``conn``, send back
-    ``(value, error)``; end when the pipe closes, or quietly on Ctrl-C (the caller sees it)."""
+    ``(value, error)``; end when the pipe closes, quietly on Ctrl-C while idle, and quietly when
+    the caller is gone (it was interrupted: nobody reads the result)."""
     try:
         _serve_tasks(conn)
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, BrokenPipeError, ConnectionResetError):
         pass
 
 
@@ -108,14 +110,19 @@ def _serve_tasks(conn) -> None:
     while True:
         try:
             task = conn.recv()
-        except EOFError:
+        except (EOFError, ConnectionResetError):  # the caller closed the pipe, or is gone
             return
         except Exception as exc:  # noqa: BLE001 -- a task that cannot be unpickled here
             conn.send((None, _text(exc)))
             continue
-        result = _call(task)
+        try:
+            result = _call(task)
+        except KeyboardInterrupt:  # Ctrl-C in a task that does not take SIGINT over itself
+            result = Result(task, error=INTERRUPTED)
         try:
             conn.send((result.value, result.error))
+        except (BrokenPipeError, ConnectionResetError):
+            raise
         except Exception as exc:  # noqa: BLE001 -- a value that cannot be pickled
             conn.send((None, f"the result cannot be sent back: {_text(exc)}"))
 
@@ -163,6 +170,11 @@ class _Worker:
             return Result(self.task, error=f"timed out after {timeout_s:g} s")
         return None
 
+    def interrupt(self) -> None:
+        """Send the process SIGINT (as Ctrl-C sends it to the terminal's process group)."""
+        if self.process.exitcode is None:
+            os.kill(self.process.pid, signal.SIGINT)
+
     def close(self, kill: bool = False) -> None:
         """End the process: at once with ``kill``, else by closing its pipe."""
         if kill:
@@ -175,42 +187,66 @@ class _Worker:
 
 
 def _on_processes(queue: deque, on_done: Callback, workers: int, timeout_s: float) -> None:
+    """Ctrl-C (KeyboardInterrupt here) stops the batch cleanly: no task is started any more, the
+    running ones are sent SIGINT (a run then stops after its present window with a checkpoint,
+    :mod:`cosim.checkpoint`) and their results are handed to ``on_done`` as they come back; then
+    KeyboardInterrupt is raised. A second Ctrl-C ends the wait at once."""
     for var in THREAD_VARIABLES:
         os.environ.setdefault(var, "1")
     context = multiprocessing.get_context("spawn")
     idle: list[_Worker] = []
     busy: list[_Worker] = []
+    interrupted = False
     try:
         while queue or busy:
-            while queue and (idle or len(busy) < workers):
-                if idle and not idle[-1].process.is_alive():  # ended between two tasks
-                    idle.pop().close()
-                    continue
-                worker, task = idle.pop() if idle else _Worker(context), queue.popleft()
-                try:
-                    worker.submit(task, timeout_s)
-                except Exception as exc:  # noqa: BLE001 -- a task that cannot be pickled
-                    idle.append(worker)
-                    queue.extend(on_done(Result(task, error=_text(exc))) or ())
-                    continue
-                busy.append(worker)
-            if not busy:  # every task left could not be sent
-                continue
-            first = min(w.deadline for w in busy)
-            multiprocessing.connection.wait(
-                [w.conn for w in busy] + [w.process.sentinel for w in busy],
-                None if first == math.inf else max(0.0, first - time.monotonic()))
-            for worker in list(busy):
-                result = worker.outcome(timeout_s)
-                if result is None:
-                    continue
-                busy.remove(worker)
-                if worker.process.exitcode is None:
-                    idle.append(worker)
-                queue.extend(on_done(result) or ())
-    finally:  # busy workers only after an exception (Ctrl-C): given EXIT_WAIT_S to end
+            try:
+                _serve_round(queue, on_done, workers, timeout_s, context, idle, busy)
+            except KeyboardInterrupt:
+                if interrupted:
+                    raise
+                interrupted = True
+                queue.clear()
+                for worker in busy:
+                    worker.interrupt()
+            if interrupted:
+                queue.clear()  # tasks on_done added after the Ctrl-C are not started
+        if interrupted:
+            raise KeyboardInterrupt
+    finally:  # busy workers only after an exception (a second Ctrl-C): given EXIT_WAIT_S to end
         for worker in idle + busy:
             worker.close()
+
+
+def _serve_round(queue: deque, on_done: Callback, workers: int, timeout_s: float, context,
+                 idle: list[_Worker], busy: list[_Worker]) -> None:
+    """Start queued tasks on free workers, wait for one to finish (or reach its time limit) and
+    hand every finished result to ``on_done``."""
+    while queue and (idle or len(busy) < workers):
+        if idle and not idle[-1].process.is_alive():  # ended between two tasks
+            idle.pop().close()
+            continue
+        worker, task = idle.pop() if idle else _Worker(context), queue.popleft()
+        try:
+            worker.submit(task, timeout_s)
+        except Exception as exc:  # noqa: BLE001 -- a task that cannot be pickled
+            idle.append(worker)
+            queue.extend(on_done(Result(task, error=_text(exc))) or ())
+            continue
+        busy.append(worker)
+    if not busy:  # every task left could not be sent
+        return
+    first = min(w.deadline for w in busy)
+    multiprocessing.connection.wait(
+        [w.conn for w in busy] + [w.process.sentinel for w in busy],
+        None if first == math.inf else max(0.0, first - time.monotonic()))
+    for worker in list(busy):
+        result = worker.outcome(timeout_s)
+        if result is None:
+            continue
+        busy.remove(worker)
+        if worker.process.exitcode is None:
+            idle.append(worker)
+        queue.extend(on_done(result) or ())
 
 
 def _on_dask(queue: deque, on_done: Callback, scheduler: str, timeout_s: float) -> None:

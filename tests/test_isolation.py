@@ -12,8 +12,11 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import h5py
@@ -151,3 +154,45 @@ def test_the_fmu_watchdog_ends_a_hang_while_the_fmus_are_made(tmp_path, faulty):
     assert summary["status"] == "failed" and summary["windows"] == 0
     assert summary["error"].endswith("the run was ended")
     assert not (out / "results.h5").exists()
+
+
+def test_ctrl_c_stops_a_batch_cleanly_and_writes_the_table(tmp_path):
+    """Ctrl-C (SIGINT to the batch's process group, as a terminal sends it) once the first of
+    three members is done: exit 130 without a traceback; the table has the finished run, the
+    running one interrupted with a checkpoint (or failed as interrupted if the signal came
+    before it took SIGINT over), and the last one not run."""
+    from cosim.batch import NOT_RUN
+
+    batch = tmp_path / "batch.toml"
+    glass = SCENARIOS / "glass.toml"
+    batch.write_text(f'[batch]\nruns = [{{ label = "glass", scenario = "{glass}" }}]'
+                     f'\nset = {json.dumps(SHORT[:1] + ["loading.t_end=3.0", *SHORT[2:]])}\n'
+                     '[batch.sweep]\n"loading.frequency" = [0.3, 0.4, 0.5]\n')
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "cosim.cli", "batch", str(batch), "--out", str(out),
+           "--workers", "1", "--quiet"]
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=Path(__file__).resolve().parent.parent, start_new_session=True)
+    first = out / "glass-frequency0.3" / "summary.json"
+    deadline = time.monotonic() + 120
+    while not first.exists() and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(child.pid, signal.SIGINT)
+    stdout, stderr = child.communicate(timeout=120)
+    assert child.returncode == 130, stderr
+    assert "Traceback" not in stderr, stderr
+    assert stderr.splitlines()[-1] == ("tribosim: batch interrupted: 1 of 3 runs done; the table "
+                                       f"is in {out / 'comparison.csv'}")
+    with open(out / "comparison.csv", newline="") as f:
+        rows = {row["run"]: row for row in csv.DictReader(f)}
+    assert rows["glass-frequency0.3"]["status"] == "ok"
+    running = rows["glass-frequency0.4"]
+    if running["status"] == "interrupted":
+        assert (out / "glass-frequency0.4" / "checkpoint.npz").is_file()
+        assert "interrupted by SIGINT" in running["error"]
+        assert int(running["windows"]) >= 1  # stopped after a window, its values in the table
+    else:
+        assert running["status"] == "failed" and running["error"] == "interrupted (SIGINT)"
+    assert rows["glass-frequency0.5"]["status"] == "failed"
+    assert rows["glass-frequency0.5"]["error"] == NOT_RUN
+    assert f"- **glass-frequency0.5 failed**: {NOT_RUN}" in (out / "comparison.md").read_text()
