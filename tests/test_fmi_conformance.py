@@ -20,7 +20,7 @@ import pytest
 
 from components.fmi.archive import UnpackedFmu
 from components.fmi.build import build_fmu, shipped_laws
-from components.wear_fmu import WearFmuComponent
+from components.fmi.check import run_steps
 
 OK, ERROR = 0, 3
 DBL_MAX = sys.float_info.max
@@ -185,16 +185,8 @@ def _compile_from_build_description(root: Path, out: Path) -> Path:
 
 
 def _recession(path) -> np.ndarray:
-    comp = WearFmuComponent(path, 3)
-    try:
-        comp.set_inputs({"p": np.array([0.0, 50e6, 80e6]), "v": np.full(3, 0.1),
-                         "mu": np.full(3, 0.25), "T": np.array([293.15, 350.0, 400.0])})
-        comp.initialize(0.0)
-        for k in range(10):
-            comp.do_step(k * 1e-3, 1e-3)
-        return comp.get_outputs()["h"]
-    finally:
-        comp.terminate()
+    return run_steps(path, {"p": np.array([0.0, 50e6, 80e6]), "v": np.full(3, 0.1),
+                            "mu": np.full(3, 0.25), "T": np.array([293.15, 350.0, 400.0])})
 
 
 @pytest.mark.parametrize("law", shipped_laws())

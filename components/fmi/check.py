@@ -73,13 +73,21 @@ def check_fmu(spec: str, sizes: list[int] | None = None,
 
 def _smoke_run(path, n: int, iface: str, vmap: dict[str, str]) -> np.ndarray:
     """Ten steps of 1 ms at 50 MPa, 0.1 m/s, mu 0.25, 293.15 K (h in m)."""
-    comp = WearFmuComponent(path, n, interface=iface, variable_map=vmap)
+    return run_steps(path, {"p": np.full(n, 50e6), "v": np.full(n, 0.1), "mu": np.full(n, 0.25),
+                            "T": np.full(n, 293.15)}, interface=iface, variable_map=vmap)
+
+
+def run_steps(path, inputs: dict[str, np.ndarray], steps: int = 10, dt: float = 1e-3,
+              **options) -> np.ndarray:
+    """The recession h (m) of the wear FMU ``path`` after ``steps`` steps of ``dt`` (s) from
+    t = 0 with the constant ``inputs`` (field -> array, SI: p Pa, v m/s, mu 1, T K; the point
+    count is their length); ``options`` go to WearFmuComponent (interface, variable_map)."""
+    comp = WearFmuComponent(path, len(inputs["p"]), **options)
     try:
-        comp.set_inputs({"p": np.full(n, 50e6), "v": np.full(n, 0.1), "mu": np.full(n, 0.25),
-                         "T": np.full(n, 293.15)})
+        comp.set_inputs(inputs)
         comp.initialize(0.0)
-        for k in range(10):
-            comp.do_step(k * 1e-3, 1e-3)
+        for k in range(steps):
+            comp.do_step(k * dt, dt)
         return comp.get_outputs()["h"]
     finally:
         comp.terminate()
