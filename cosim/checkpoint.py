@@ -29,6 +29,7 @@ components that cannot serialize their state (an FMU without ``canSerializeFMUSt
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import io
 import json
@@ -42,6 +43,8 @@ from pathlib import Path
 import numpy as np
 
 from .run_folder import CHECKPOINT_NAME, OutputWriteError, ResumeError
+from .scenario.schema import schema
+from .scenario.writer import scenario_toml
 
 VERSION = 1
 
@@ -60,9 +63,21 @@ class RunInterrupted(Exception):
         return type(self), (self.signal, self.t, self.checkpointed)
 
 
+#: keys that do not change what a run computes: a resume may give them other values
+NOT_HASHED = ("output.checkpoint_interval_s",)
+
+
 def scenario_hash(scenario) -> str:
-    """SHA-256 of the resolved scenario's TOML text."""
-    return hashlib.sha256(scenario.to_toml().encode()).hexdigest()
+    """SHA-256 of the resolved scenario's TOML text, without the file it was read from (a
+    resume may name it by another path) and the keys of :data:`NOT_HASHED`."""
+    data = copy.deepcopy(scenario.data)
+    for key in NOT_HASHED:
+        *sections, name = key.split(".")
+        table = data
+        for section in sections:
+            table = table.get(section, {})
+        table.pop(name, None)
+    return hashlib.sha256(scenario_toml(data, schema().leaves).encode()).hexdigest()
 
 
 def unsupported(master) -> str | None:

@@ -132,7 +132,9 @@ def test_a_run_killed_after_a_checkpoint_resumes_to_the_uninterrupted_results(re
     with np.load(out / CHECKPOINT_NAME) as archive:  # a checkpoint before the end
         meta = json.loads(str(archive["meta"]))
     assert 1.55 <= meta["t_s"] < 2.5 and meta["acceleration"] > 0  # IQN-ILS reuses windows
-    code, err = cli(capsys, out, "--resume")
+    # the scenario named by another path, another checkpoint interval: the same scenario
+    code, err = cli(capsys, out, "--resume", scenario=str(ROOT / SCENARIO),
+                    overrides=SHORT[:-1] + ["output.checkpoint_interval_s=1000"])
     assert code == 0, err
     assert_same_run(reference / "short", out)
 
