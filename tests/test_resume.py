@@ -232,10 +232,10 @@ def test_resume_refuses_another_scenario_and_a_damaged_checkpoint(tmp_path, caps
 
 
 class _Signal:
-    """Observer that sends this process ``sig`` after its first window."""
+    """Observer that sends this process ``sig`` after window ``n``."""
 
-    def __init__(self, sig):
-        self.sig = sig
+    def __init__(self, sig, n: int = 1):
+        self.sig, self.n = sig, n
 
     def start(self, master):
         pass
@@ -244,7 +244,7 @@ class _Signal:
         pass
 
     def window(self, master, record):
-        if len(master.windows) == 1:
+        if len(master.windows) == self.n:
             os.kill(os.getpid(), self.sig)
 
 
@@ -320,23 +320,6 @@ class _RejectAfter20(CycleJumps):
         return e
 
 
-class _StopAt:
-    """Observer that sends this process SIGTERM after window ``n``."""
-
-    def __init__(self, n: int):
-        self.n = n
-
-    def start(self, master):
-        pass
-
-    def finish(self, master):
-        pass
-
-    def window(self, master, record):
-        if len(master.windows) == self.n:
-            os.kill(os.getpid(), signal.SIGTERM)
-
-
 def test_cycle_jumps_resume_between_cycles_with_a_pending_jump(tmp_path, monkeypatch):
     """McColl's fretting pair with cycle jumps (tests/test_cycle_jump.py, 40 cycles), stopped
     after window 250 (t = 7 s, 23 cycles reached, a jump pending: the stop waits for the cycle's
@@ -349,7 +332,7 @@ def test_cycle_jumps_resume_between_cycles_with_a_pending_jump(tmp_path, monkeyp
     assert reference["cycle_jump"]["rejected"] == 1
     out = tmp_path / "run"
     with pytest.raises(RunInterrupted, match="interrupted by SIGTERM at t = 7 s"):
-        run_scenario(loads_scenario("", "jumps", keys), out, [_StopAt(250)])
+        run_scenario(loads_scenario("", "jumps", keys), out, [_Signal(signal.SIGTERM, 250)])
     with np.load(out / CHECKPOINT_NAME) as archive:
         driver = json.loads(str(archive["meta"]))["driver"]
     assert driver["pending"] is not None and driver["rejected"] == 0 and driver["cycles"] >= 20
