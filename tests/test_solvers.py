@@ -1,6 +1,8 @@
 """Sparse solvers behind one interface: PARDISO and SuperLU agree with a dense solve on 3D hex
 elasticity, ``auto`` falls back to SuperLU where MKL is missing, and bad input is refused."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import scipy.sparse as sp
@@ -39,6 +41,16 @@ def test_pardiso_is_available_here_and_auto_picks_it():
     assert solvers.pardiso_available(), "MKL PARDISO (pypardiso wheel) must load in this venv"
     assert solvers.resolve("auto") == "pardiso"
     assert solvers.solver("superlu") is solvers.SuperLUFactorization
+
+
+def test_mkl_rt_is_found_without_pypardiso_and_with_it(monkeypatch, tmp_path):
+    """The fast path (``sys.prefix/lib``) loads MKL, a bad ``$PYPARDISO_MKL_RT`` is passed over,
+    and with nothing in the prefix pypardiso's own search still finds it."""
+    monkeypatch.setenv("PYPARDISO_MKL_RT", str(tmp_path / "libmkl_rt.so"))
+    assert hasattr(solvers._mkl_rt(), "pardiso")
+    monkeypatch.setattr(solvers, "glob", SimpleNamespace(glob=lambda pattern: []))
+    monkeypatch.delenv("PYPARDISO_MKL_RT")
+    assert hasattr(solvers._mkl_rt(), "pardiso")
 
 
 def test_auto_falls_back_to_superlu_without_mkl(monkeypatch):

@@ -20,6 +20,9 @@ from __future__ import annotations
 
 import ctypes
 import functools
+import glob
+import os
+import sys
 from typing import Protocol
 
 import numpy as np
@@ -68,17 +71,33 @@ class SolverUnavailable(RuntimeError):
     """The requested sparse solver cannot be loaded here (e.g. no MKL)."""
 
 
-@functools.lru_cache(maxsize=1)
-def _mkl_pardiso():
-    """MKL's ``pardiso`` entry point, loaded the way pypardiso finds ``mkl_rt``."""
+def _mkl_rt() -> ctypes.CDLL:
+    """The ``mkl_rt`` library: ``$PYPARDISO_MKL_RT``, else the one the ``mkl`` wheel (pypardiso's
+    dependency) puts in ``sys.prefix/lib``, else pypardiso's. That one walks the whole environment
+    (``glob("**")``, once on import and once per solver: 1.0 s of a 6 s coarse 3D run, profiled),
+    so it is the last resort."""
+    for path in [os.environ.get("PYPARDISO_MKL_RT", "")] + sorted(
+            glob.glob(os.path.join(sys.prefix, "lib", "libmkl_rt.so*"))
+            + glob.glob(os.path.join(sys.prefix, "Library", "bin", "mkl_rt*.dll")), key=len):
+        if path:
+            try:
+                return ctypes.CDLL(path)
+            except OSError:
+                continue
     try:
         from pypardiso import PyPardisoSolver
     except ImportError as exc:  # pragma: no cover - the dependency is declared
         raise SolverUnavailable(f"pypardiso is not installed ({exc})") from None
     try:
-        lib = PyPardisoSolver().libmkl
+        return PyPardisoSolver().libmkl
     except (ImportError, OSError) as exc:
         raise SolverUnavailable(f"MKL (mkl_rt) cannot be loaded: {exc}") from None
+
+
+@functools.lru_cache(maxsize=1)
+def _mkl_pardiso():
+    """MKL's ``pardiso`` entry point, from :func:`_mkl_rt`."""
+    lib = _mkl_rt()
     fn = lib.pardiso
     i32 = ctypes.POINTER(ctypes.c_int32)
     fn.argtypes = [ctypes.POINTER(ctypes.c_int64), i32, i32, i32, i32, i32, ctypes.c_void_p, i32,
