@@ -61,26 +61,6 @@ def friction_direction(V: float, v_reg: float) -> float:
     return math.copysign(1.0, r) if abs(r) >= 1.0 else 0.5 * r * (3.0 - r * r)
 
 
-def check_options(penalty_factor: float, v_reg: float, crown_radius: float | None) -> None:
-    """Refuse a non-positive penalty factor, regularisation speed (m/s) or crown radius (m)."""
-    if not penalty_factor > 0:
-        raise ValueError(f"contact.penalty_factor = {penalty_factor} must be > 0")
-    if not v_reg > 0:
-        raise ValueError(f"friction.v_reg = {v_reg} m/s must be > 0")
-    if crown_radius is not None and not crown_radius > 0:
-        raise ValueError(f"crown_radius = {crown_radius} m must be > 0")
-
-
-def contact_geometry(slider_x: np.ndarray, crown_radius: float | None, penalty_factor: float,
-                     slider: Material, base: Material) -> tuple[np.ndarray, float, float]:
-    """Initial gap profile (m) of the slider's contact nodes at ``slider_x`` (m), the smallest
-    element length l_e (m) along x and the penalty ``eps_N = penalty_factor E*/l_e`` (Pa/m)."""
-    profile = (np.zeros_like(slider_x) if crown_radius is None
-               else slider_x ** 2 / (2.0 * crown_radius))
-    element_length = float(np.min(np.diff(np.unique(slider_x))))  # along x (3D: x repeats)
-    return profile, element_length, penalty_factor * effective_modulus(slider, base) / element_length
-
-
 def structural_ports(ns: int, nb: int, n_slider: int, n_base: int, thermal_strain: bool):
     """Inputs and outputs of a structural component: ``ns``/``nb`` contact nodes, ``n_slider``/
     ``n_base`` mesh nodes (the temperature fields, with ``thermal_strain``)."""
@@ -348,6 +328,43 @@ class ContactStepping(TwoBodies, NativeComponent):
     the outputs are the state's arrays of the output ports, and every input starts at 0 but the
     nodal temperature fields (``T_*``), at T0 (K)."""
 
+    def _keep_options(self, kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
+                      penalty_factor: float = 50.0, v_reg: float = 1e-4,
+                      crown_radius: float | None = None, normal_load=None,
+                      thermal_strain: bool = True, T0: float = 293.15,
+                      name: str = "structural") -> None:
+        """Check and keep the options every structural kind takes (:func:`structural_arguments`):
+        the prescribed motion, the Stribeck law's keys, the penalty factor, the regularisation
+        speed (m/s), the crown radius (m), the normal load (N/m or N, a function of t), T0 (K)."""
+        for key, value in (("contact.penalty_factor", penalty_factor), ("friction.v_reg", v_reg),
+                           ("crown_radius", 1.0 if crown_radius is None else crown_radius)):
+            if not value > 0:
+                raise ValueError(f"{key} = {value} must be > 0")
+        self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
+        self.friction = dict(friction or {})
+        friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
+        self.normal_load = load_function(normal_load)
+        self.thermal_strain, self.T0 = thermal_strain, float(T0)
+        self.penalty_factor, self.crown_radius = penalty_factor, crown_radius
+
+    def _contact_ports(self, slider_mesh, base_mesh, slider_material: Material,
+                       base_material: Material) -> tuple:
+        """Once the bodies are built: their contact nodes' x (m), the initial gap profile (m) of
+        the crown, the smallest element length l_e (m) along x, the penalty ``eps_N =
+        penalty_factor E*/l_e`` (Pa/m), the inputs (at their initial values) and the outputs."""
+        self.slider_x = slider_mesh.p[0, self.slider.nodes]
+        self.base_x = base_mesh.p[0, self.base.nodes]
+        R = self.crown_radius
+        self.profile = np.zeros_like(self.slider_x) if R is None else self.slider_x ** 2 / (2 * R)
+        self.element_length = float(np.min(np.diff(np.unique(self.slider_x))))  # 3D: x repeats
+        self.penalty = self.penalty_factor * effective_modulus(
+            slider_material, base_material) / self.element_length
+        self.inputs, outputs = structural_ports(self.slider_x.size, self.base_x.size,
+                                                slider_mesh.p.shape[1], base_mesh.p.shape[1],
+                                                self.thermal_strain)
+        self._in = self.initial_inputs(self.T0)
+        return outputs
+
     def initial_inputs(self, T0: float) -> dict[str, np.ndarray]:
         return {p.name: np.zeros(p.shape) if not p.name.startswith("T_") else
                 np.full(p.shape, float(T0)) for p in self.inputs}
@@ -420,15 +437,11 @@ class StructuralComponent(ContactStepping):
 
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None,
-                 kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
-                 penalty_factor: float = 50.0, v_reg: float = 1e-4,
-                 crown_radius: float | None = None, normal_load=None,
-                 thermal_strain: bool = True, T0: float = 293.15,
                  thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
                  coulomb: float | None = None, tangential_penalty_factor: float = 50.0,
-                 side_faces: str = "free", solver_method: str = "auto",
-                 name: str = "structural"):
-        check_options(penalty_factor, v_reg, crown_radius)
+                 side_faces: str = "free", solver_method: str = "auto", **options):
+        """``options``: those of every structural kind (:meth:`ContactStepping._keep_options`)."""
+        self._keep_options(**options)
         self.space = space_of(slider_mesh, solver_method)
         constraints = {body: self.space.constraints(far, side_faces)
                        for body, far in (("slider", "top"), ("base", "bottom"))}
@@ -436,34 +449,22 @@ class StructuralComponent(ContactStepping):
             raise ValueError(f"friction.mu = {coulomb} must be >= 0 and "
                              f"friction.tangential_penalty_factor = {tangential_penalty_factor} > 0")
         self.coulomb = None if coulomb is None else float(coulomb)
-        self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
-        self.friction = dict(friction or {})
-        friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
-        self.normal_load = load_function(normal_load)
-        self.newton_tol, self.thermal_strain = newton_tol, thermal_strain
-        tangential = self.coulomb is not None
-        if not thermal_strain:  # no temperature field comes in: no thermal operator to keep
+        self.newton_tol, tangential = newton_tol, self.coulomb is not None
+        if not self.thermal_strain:  # no temperature field comes in: no thermal operator to keep
             thermal_operator_bytes = 0
         self.slider = self.make_body(slider_mesh, [slider_material] * slider_mesh.t.shape[1],
-                                     constraints["slider"], T0, thermal_operator_bytes,
+                                     constraints["slider"], self.T0, thermal_operator_bytes,
                                      tangential=tangential)
         base_mats = element_materials(base_mesh, base_regions or {}, base_material)
-        self.base = self.make_body(base_mesh, base_mats, constraints["base"], T0,
+        self.base = self.make_body(base_mesh, base_mats, constraints["base"], self.T0,
                                    thermal_operator_bytes, tangential=tangential)
-        self.slider_x = slider_mesh.p[0, self.slider.nodes]
-        self.base_x = base_mesh.p[0, self.base.nodes]
+        self.outputs = self.space.totals(self._contact_ports(slider_mesh, base_mesh,
+                                                             slider_material, base_material))
         along = {b: tangential_coordinates(self.space, self.contact_coordinates(b))
                  for b in ("slider", "base")}
         self.slider_tangential, self.base_grid = along["slider"], ContactGrid(along["base"])
-        self.profile, self.element_length, self.penalty = contact_geometry(
-            self.slider_x, crown_radius, penalty_factor, slider_material, base_material)
-        self.tangential_penalty = self.penalty * tangential_penalty_factor / penalty_factor
-        ns, nb = self.slider_x.size, self.base_x.size
-        self.inputs, outputs = structural_ports(ns, nb, slider_mesh.p.shape[1],
-                                                base_mesh.p.shape[1], thermal_strain)
-        self.outputs = self.space.totals(outputs)
+        self.tangential_penalty = self.penalty * tangential_penalty_factor / self.penalty_factor
         self._operator_key = None
-        self._in = self.initial_inputs(T0)
         self.initialize(0.0)
 
     # -- contract -------------------------------------------------------------------------

@@ -19,13 +19,10 @@ from ..discretisation.fe import element_materials
 from ..discretisation.interface import InterfaceMap
 from ..discretisation.surface import (ReducedBody, facet_under, node_average, reduced_body,
                                       surface_facets)
-from ..bodies.kinematics import Kinematics, load_function
 from ..bodies.materials import Material
 from ..registry import register
 from ..roles import BuildContext, check_mesh_motion
-from .fe import (CONTACT_KEYS, ContactStepping, contact_geometry, contact_state,
-                 friction_direction, structural_arguments, structural_ports)
-from .fe import check_options as check_structural_options
+from .fe import CONTACT_KEYS, ContactStepping, contact_state, friction_direction, structural_arguments
 
 
 def constrained_modulus(m: Material) -> float:
@@ -161,34 +158,17 @@ class WinklerStructural(ContactStepping):
         return cls(**structural_arguments(ctx))
 
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
-                 base_regions: Mapping[str, Material] | None = None,
-                 kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
-                 penalty_factor: float = 50.0, v_reg: float = 1e-4,
-                 crown_radius: float | None = None, normal_load=None,
-                 thermal_strain: bool = True, T0: float = 293.15,
-                 thermal_operator_bytes: float = 256e6, newton_tol: float = 1e-12,
-                 name: str = "structural"):
-        check_structural_options(penalty_factor, v_reg, crown_radius)
-        self.name, self.kinematics, self.v_reg = name, kinematics, float(v_reg)
-        self.friction = dict(friction or {})
-        friction_laws.stribeck(0.0, **self.friction)  # validates the keys and the form
-        self.normal_load = load_function(normal_load)  # None, or N/m as a function of t
-        self.thermal_strain, self.T0 = thermal_strain, float(T0)
+                 base_regions: Mapping[str, Material] | None = None, **options):
+        """``options``: those of every structural kind (:meth:`ContactStepping._keep_options`)."""
+        self._keep_options(**options)
         self.slider = WinklerBody(slider_mesh, [slider_material] * slider_mesh.t.shape[1],
-                                  thermal_strain)
+                                  self.thermal_strain)
         base_mats = element_materials(base_mesh, base_regions or {}, base_material)
-        self.base = WinklerBody(base_mesh, base_mats, thermal_strain)
-        self.slider_x = slider_mesh.p[0, self.slider.nodes]
-        self.base_x = base_mesh.p[0, self.base.nodes]
+        self.base = WinklerBody(base_mesh, base_mats, self.thermal_strain)
+        self.outputs = self._contact_ports(slider_mesh, base_mesh, slider_material, base_material)
         self._heights = {"slider": slider_mesh.p[1, self.slider.nodes].copy(),
                          "base": base_mesh.p[1, self.base.nodes].copy()}
-        self.profile, self.element_length, self.penalty = contact_geometry(
-            self.slider_x, crown_radius, penalty_factor, slider_material, base_material)
-        ns, nb = self.slider_x.size, self.base_x.size
-        self.inputs, self.outputs = structural_ports(ns, nb, slider_mesh.p.shape[1],
-                                                     base_mesh.p.shape[1], thermal_strain)
         self._map_key = None
-        self._in = self.initial_inputs(self.T0)
         self.initialize(0.0)
 
     # -- contract -------------------------------------------------------------------------

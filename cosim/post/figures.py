@@ -26,7 +26,7 @@ from .plotting import pyplot, save
 from .results_file import dataset, open_results, stored_scenario
 from .snapshots import BODIES, body_snapshot, snapshot_groups, snapshot_offset
 
-FIGURES = ("wear_midpoints.png", "wear_profiles.png", "temperatures.png", "von_mises_contours.png",
+FIGURES = ("wear_midpoints.png", "temperatures.png", "wear_profiles.png", "von_mises_contours.png",
            "temperature_contours.png", tribology.WEAR_FIGURE)
 #: figures drawn only where they apply (fretting loops: a reciprocating run with a whole cycle)
 OPTIONAL_FIGURES = (tribology.FIGURE,)
@@ -50,15 +50,9 @@ def run_figures(h5_path: Path, out: Path) -> list[Path]:
         title = run_title(f)
         mid = {k: dataset(f, f"midpoint/{k}") for k in ("h_slider", "h_base", "T_slider", "T_base")}
         prof = {b: tuple(dataset(f, f"interface/{b}/{k}") for k in ("x", "h", "T"))
-                for b in ("slider", "base")}
+                for b in BODIES}
         snaps = sorted(float(k) for k in f["snapshots"]) if "snapshots" in f else []
-    paths = []
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    midpoint_wear_axes(ax, t, {b: mid[f"h_{b}"] for b in ("slider", "base")})
-    ax.set(xlabel="time t (s)", title=f"Midpoint wear — {title}")
-    paths.append(save(fig, out / FIGURES[0]))
-
+    paths = history_figures(plt, out, t, mid, {b: prof[b][2].max(axis=1) for b in BODIES}, title)
     worn = [b for b in ("slider", "base") if np.any(prof[b][1] != 0)] or ["slider", "base"]
     fig, axes = plt.subplots(1, len(worn), figsize=(5.5 * len(worn) + 0.5, 4), squeeze=False)
     times = [s for s in snaps if s <= t[-1] + 1e-12] + [float(t[-1])]
@@ -75,12 +69,6 @@ def run_figures(h5_path: Path, out: Path) -> list[Path]:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle(title)
-    paths.append(save(fig, out / FIGURES[1]))
-
-    fig, ax = plt.subplots(figsize=(7, 4))
-    temperature_axes(ax, t, {b: prof[b][2].max(axis=1) for b in ("slider", "base")},
-                     {b: mid[f"T_{b}"] for b in ("slider", "base")})
-    ax.set(title=f"Contact temperature — {title}")
     paths.append(save(fig, out / FIGURES[2]))
     if snaps:
         paths += contour_figures(h5_path, out)
@@ -108,16 +96,23 @@ def midpoint_wear_axes(ax, t: np.ndarray, h: dict[str, np.ndarray]) -> None:
     ax.legend(lines, [ln.get_label() for ln in lines])
 
 
-def temperature_axes(ax, t: np.ndarray, hottest: dict[str, np.ndarray],
-                     midpoint: dict[str, np.ndarray]) -> None:
-    """Draw each body's hottest contact-node and midpoint temperature (K) against time ``t``
-    (s) on ``ax`` (slider solid, base dashed)."""
+def history_figures(plt, out: Path, t: np.ndarray, mid: dict[str, np.ndarray],
+                    hottest: dict[str, np.ndarray], title: str, where: str = "") -> list[Path]:
+    """``wear_midpoints.png`` (:func:`midpoint_wear_axes` of ``mid["h_<body>"]``, m; ``where``
+    names the midpoint) and ``temperatures.png``: each body's hottest contact-node (``hottest``)
+    and midpoint (``mid["T_<body>"]``) temperature (K, slider solid, base dashed) against t (s)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    midpoint_wear_axes(ax, t, {b: mid[f"h_{b}"] for b in BODIES})
+    ax.set(xlabel="time t (s)", title=f"Midpoint {where}wear — {title}")
+    paths = [save(fig, out / FIGURES[0])]
+    fig, ax = plt.subplots(figsize=(7, 4))
     for (body, T), style in zip(hottest.items(), ("-", "--")):
         ax.plot(t, T, style, label=f"{body}: hottest contact node")
-        ax.plot(t, midpoint[body], style, alpha=0.6, label=f"{body}: midpoint")
-    ax.set(xlabel="time t (s)", ylabel="temperature T (K)")
+        ax.plot(t, mid[f"T_{body}"], style, alpha=0.6, label=f"{body}: midpoint")
+    ax.set(xlabel="time t (s)", ylabel="temperature T (K)", title=f"Contact temperature — {title}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
+    return paths + [save(fig, out / FIGURES[1])]
 
 
 def run_title(f, glass_half_width: float | None = None) -> str:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from . import tribology
-from .figures import contact_window, midpoint_wear_axes, offset_text, run_title, temperature_axes
+from .figures import contact_window, history_figures, offset_text, run_title
 from .plotting import pyplot, save
 from .results_file import dataset, open_results, stored_scenario
 from .snapshots import BODIES, snapshot_groups, snapshot_offset, write_snapshot_files
@@ -66,16 +66,8 @@ def run_figures_3d(h5_path: Path, out: Path) -> list[Path]:
         face = {b: (f[f"interface/{b}/x"][:], f[f"interface/{b}/z"][:], f[f"interface/{b}/h"][:],
                     f[f"interface/{b}/T"][:]) for b in BODIES}
         snaps = sorted(float(k) for k in f["snapshots"]) if "snapshots" in f else []
-    hottest = {b: face[b][3].max(axis=1) for b in BODIES}
-    fig, ax = plt.subplots(figsize=(7, 4))  # midpoints at x = 0, z = 0; twin axes as in 2D
-    midpoint_wear_axes(ax, t, {b: mid[f"h_{b}"] for b in BODIES})
-    ax.set(xlabel="time t (s)", title=f"Midpoint (x = 0, z = 0) wear — {title}, 3D")
-    paths = [save(fig, out / FIGURES_3D[0])]
-    fig, ax = plt.subplots(figsize=(7, 4))
-    temperature_axes(ax, t, hottest, {b: mid[f"T_{b}"] for b in BODIES})
-    ax.set(title=f"Temperature — {title}, 3D")
-    paths.append(save(fig, out / FIGURES_3D[1]))
-
+    paths = history_figures(plt, out, t, mid, {b: face[b][3].max(axis=1) for b in BODIES},
+                            f"{title}, 3D", "(x = 0, z = 0) ")
     times = list(dict.fromkeys([s for s in snaps if s <= t[-1] + 1e-12] + [float(t[-1])]))
     paths.append(recession_maps(face, t, times, title, out / FIGURES_3D[2], plt))
     if snaps:
