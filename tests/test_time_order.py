@@ -244,16 +244,17 @@ def test_held_reproduces_the_numbers_before_the_key(tmp_path):
 REFERENCE_DTS = (0.02, 0.01, 0.005, 0.0025)  # s: t_slide = 1.5 s and t_end on window ends
 
 
-def reference_histories(form: str, tmp_path) -> list[dict[str, np.ndarray]]:
-    """The reference scene (level 0, t_end = 3 s) at :data:`REFERENCE_DTS` with
-    ``coupling.wear_inputs = form``: per run the midpoint wear (m) and the contact temperatures
-    (K) of both bodies at the coarsest run's window ends."""
+def reference_histories(form: str, tmp_path, path: str = "scenarios/reference.toml",
+                        overrides=("mesh.level=0", "loading.t_end=3.0")) -> list[dict[str, np.ndarray]]:
+    """The scenario ``path`` (default: the reference scene at level 0, t_end = 3 s) at
+    :data:`REFERENCE_DTS` with ``coupling.wear_inputs = form``: per run the midpoint wear (m)
+    and the contact temperatures (K) of both bodies at the coarsest run's window ends."""
     import h5py
 
     runs = []
     for dt in REFERENCE_DTS:
-        scenario = load_scenario("scenarios/reference.toml", [
-            f"coupling.dt={dt}", "mesh.level=0", "loading.t_end=3.0", "output.vtu=false",
+        scenario = load_scenario(path, [
+            f"coupling.dt={dt}", *overrides, "output.vtu=false",
             "output.figures=false", "output.snapshots=[]", f'coupling.wear_inputs="{form}"'])
         run_scenario(scenario, tmp_path / f"{form}-{dt}")
         with h5py.File(tmp_path / f"{form}-{dt}" / "results.h5") as f:
@@ -263,6 +264,15 @@ def reference_histories(form: str, tmp_path) -> list[dict[str, np.ndarray]]:
                          "T_slider": f["interface/slider/T"][rows],
                          "T_base": f["interface/base/T"][rows]})
     return runs
+
+
+def observed_orders(runs: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    """log2 of the first over the last successive difference, / 2 (the runs halve dt twice)."""
+    orders = {}
+    for key in ("h_slider", "h_base", "T_slider", "T_base"):
+        diffs = [np.max(np.abs(a[key] - b[key])) for a, b in zip(runs, runs[1:])]
+        orders[key] = math.log2(diffs[0] / diffs[-1]) / 2
+    return orders
 
 
 def test_reference_scene_is_second_order_with_linear_inputs(tmp_path, record_property):
@@ -275,10 +285,32 @@ def test_reference_scene_is_second_order_with_linear_inputs(tmp_path, record_pro
     more (slider 1.72, 1.63: the peak falls between window ends differently per dt), so it is
     not the measure here. Planted fault: the thermal restart never true -> orders 0.92-1.08
     (measured), caught."""
-    runs = reference_histories("linear", tmp_path)
-    orders = {}
-    for key in ("h_slider", "h_base", "T_slider", "T_base"):
-        diffs = [np.max(np.abs(a[key] - b[key])) for a, b in zip(runs, runs[1:])]
-        orders[key] = math.log2(diffs[0] / diffs[-1]) / 2
+    orders = observed_orders(reference_histories("linear", tmp_path))
     record_property("orders_reference_linear", orders)
     assert min(orders.values()) >= 1.9, orders
+
+
+#: the coarse 3D level of scenarios/paper_batch_3d_coarse.toml, 0.5 Hz, to t = 1.9 s
+COARSE_3D = ("loading.frequency=0.5", "loading.t_end=1.9", "mesh.refinement=1",
+             "mesh.surface_height=0.25e-3", "mesh.edge_spacing=1e-3", "mesh.width_spacing=2.5e-3")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("form", ["linear", "held"])
+def test_coarse_3d_scene_is_second_order_with_linear_inputs(form, tmp_path, record_property):
+    """A coarse 3D reference scene (15,720 structural DOFs), the same 4 dt as the 2D test:
+    'linear' wear inputs are second order in the midpoint wear and the contact temperatures
+    (asserted >= 1.9; measured: wear slider 2.15, base 2.20; temperature slider 2.41, base 2.14),
+    'held' stays first order in the wear (measured 1.03 / 1.02, asserted < 1.4: the planted
+    fault the test guards against; its temperatures are second order as with 'linear').
+    It ends at 1.9 s, before the slider's trailing edge reaches the base midpoint: at 2.0 s
+    (X = A = L/2) the edge's pressure peak arrives on that node in the last window, and the base
+    midpoint's wear difference between the two finest runs is erratic (measured orders 0.96 then
+    5.82 at 2.7e-13 and 2.5e-15 m, i.e. below 1e-4 of its 4.1e-9 m); the slider's stays 2.07."""
+    orders = observed_orders(reference_histories(form, tmp_path, "scenarios/reference_3d.toml",
+                                                 COARSE_3D))
+    record_property(f"orders_coarse_3d_{form}", orders)
+    if form == "linear":
+        assert min(orders.values()) >= 1.9, orders
+    else:
+        assert min(orders["h_slider"], orders["h_base"]) < 1.4, orders
