@@ -18,33 +18,38 @@ def final_h(folder) -> dict[str, np.ndarray]:
         return {b: f[f"interface/{b}/h"][-1] for b in ("slider", "base")}
 
 
-def reference_h(form: str, tmp_path) -> dict[str, np.ndarray]:
-    """The recession at t_end of fixed-window runs at 2.5 and 1.25 ms improved by one
-    Richardson step of the form's order (1 held, 2 linear): the temporal reference (m)."""
+def reference_h(form: str, tmp_path, path: str = "scenarios/reference.toml",
+                short=SHORT) -> dict[str, np.ndarray]:
+    """The recession at t_end of fixed-window runs of ``path`` (with the overrides ``short``)
+    at 2.5 and 1.25 ms improved by one Richardson step of the form's order (1 held, 2 linear):
+    the temporal reference (m)."""
     h = []
     for dt in (0.0025, 0.00125):
         out = tmp_path / f"fixed-{form}-{dt}"
-        run_scenario(load_scenario("scenarios/reference.toml", [
-            *SHORT, "output.snapshots=[]", f"coupling.dt={dt}", f'coupling.wear_inputs="{form}"']),
+        run_scenario(load_scenario(path, [
+            *short, "output.snapshots=[]", f"coupling.dt={dt}", f'coupling.wear_inputs="{form}"']),
             out)
         h.append(final_h(out))
     q = 2.0 if form == "held" else 4.0
     return {b: (q * h[1][b] - h[0][b]) / (q - 1.0) for b in h[0]}
 
 
-def adaptive_errors(form: str, tolerances, tmp_path) -> list[tuple[float, dict]]:
-    """(worst true error over both bodies (m), summary) of adaptive runs at each tolerance (m),
-    started at dt = 10 ms with a snapshot at 2 s."""
-    ref = reference_h(form, tmp_path)
+def adaptive_errors(form: str, tolerances, tmp_path, path: str = "scenarios/reference.toml",
+                    short=SHORT, snapshot: float = 2.0) -> list[tuple[float, dict]]:
+    """(worst true error over both bodies (m), summary) of adaptive runs of ``path`` (with the
+    overrides ``short``) at each tolerance (m), started at dt = 10 ms with a snapshot at
+    ``snapshot`` (s), which a window must end on."""
+    ref = reference_h(form, tmp_path, path, short)
     out = []
     for tol in tolerances:
         folder = tmp_path / f"adaptive-{form}-{tol}"
-        summary = run_scenario(load_scenario("scenarios/reference.toml", [
-            *SHORT, "output.snapshots=[2.0]", "coupling.dt=0.01", "coupling.adaptive=true",
+        summary = run_scenario(load_scenario(path, [
+            *short, f"output.snapshots=[{snapshot}]", "coupling.dt=0.01", "coupling.adaptive=true",
             f"coupling.wear_tolerance={tol}", f'coupling.wear_inputs="{form}"']), folder)
         h = final_h(folder)
         with h5py.File(folder / "results.h5") as f:
-            assert "snapshots/2" in f and np.any(np.abs(f["windows/t"][:] - 2.0) < 1e-9)
+            assert f"snapshots/{snapshot:g}" in f
+            assert np.any(np.abs(f["windows/t"][:] - snapshot) < 1e-9)
             dt = f["windows/dt"][:]
             assert dt.min() < 0.5 * dt.max()  # the windows did adapt
         out.append((max(float(np.max(np.abs(h[b] - ref[b]))) for b in h), summary))
@@ -132,3 +137,20 @@ def test_an_interrupted_adaptive_run_resumes_to_the_same_result(tmp_path):
                      [_Signal(signal.SIGINT, 60)])
     run_scenario(load_scenario("scenarios/reference.toml", keys), tmp_path / "cut", resume=True)
     assert_same_run(tmp_path / "whole", tmp_path / "cut")
+
+
+@pytest.mark.slow
+def test_linear_adaptive_runs_meet_the_wear_tolerance_in_3d(tmp_path):
+    """The coarse 3D reference scene of tests/test_time_order.py (to 1.9 s), 'linear', at 1e-10
+    and 3e-11 m: the worst true error is at most the tolerance and not below a tenth of it.
+    Measured 2.3e-11 m (0.23 of 1e-10, 81 windows) and 2.4e-11 m (0.80 of 3e-11, 126 windows),
+    the base's error near the 2D test's floor. Planted fault: tol_local = tol -> 3.3e-10 m at
+    1e-10, caught."""
+    from tests.test_time_order import COARSE_3D
+
+    short = [*COARSE_3D, "output.vtu=false", "output.figures=false"]
+    for (error, summary), tol in zip(adaptive_errors("linear", (1e-10, 3e-11), tmp_path,
+                                                     "scenarios/reference_3d.toml", short, 1.7),
+                                     (1e-10, 3e-11)):
+        assert summary["status"] == "ok"
+        assert 0.1 * tol <= error <= tol, (tol, error)
