@@ -266,7 +266,7 @@ def reference_histories(form: str, tmp_path, path: str = "scenarios/reference.to
     return runs
 
 
-def observed_orders(runs: list[dict[str, np.ndarray]]) -> dict[str, float]:
+def self_convergence_orders(runs: list[dict[str, np.ndarray]]) -> dict[str, float]:
     """log2 of the first over the last successive difference, / 2 (the runs halve dt twice)."""
     orders = {}
     for key in ("h_slider", "h_base", "T_slider", "T_base"):
@@ -285,7 +285,7 @@ def test_reference_scene_is_second_order_with_linear_inputs(tmp_path, record_pro
     more (slider 1.72, 1.63: the peak falls between window ends differently per dt), so it is
     not the measure here. Planted fault: the thermal restart never true -> orders 0.92-1.08
     (measured), caught."""
-    orders = observed_orders(reference_histories("linear", tmp_path))
+    orders = self_convergence_orders(reference_histories("linear", tmp_path))
     record_property("orders_reference_linear", orders)
     assert min(orders.values()) >= 1.9, orders
 
@@ -307,7 +307,7 @@ def test_coarse_3d_scene_is_second_order_with_linear_inputs(form, tmp_path, reco
     (X = A = L/2) the edge's pressure peak arrives on that node in the last window, and the base
     midpoint's wear difference between the two finest runs is erratic (measured orders 0.96 then
     5.82 at 2.7e-13 and 2.5e-15 m, i.e. below 1e-4 of its 4.1e-9 m); the slider's stays 2.07."""
-    orders = observed_orders(reference_histories(form, tmp_path, "scenarios/reference_3d.toml",
+    orders = self_convergence_orders(reference_histories(form, tmp_path, "scenarios/reference_3d.toml",
                                                  COARSE_3D))
     record_property(f"orders_coarse_3d_{form}", orders)
     if form == "linear":
