@@ -2,9 +2,12 @@
 nodes of the glass region, and the relations of the 3D keys.
 
 ``geometry.dimension`` alone switches (docs/design.md section 4): 2 builds the plane-strain
-quadrilateral meshes of :mod:`components.bodies.geometry`, 3 the paper's 3D half model of
-:mod:`components.bodies.solid_geometry` (symmetry plane z = 0) around the same in-plane scene; the kinds
-then take their discretisation from the meshes (:mod:`components.discretisation.space`).
+quadrilateral meshes of :mod:`components.bodies.geometry`, 3 the hexahedral meshes of
+:mod:`components.bodies.solid_geometry` around the same in-plane scene: the paper's 3D half model
+(``geometry.symmetry = "half"``, symmetry plane z = 0) or the full model where no symmetry plane
+exists (``"none"``, |z| <= w); the kinds then take their discretisation from the meshes
+(:mod:`components.discretisation.space`). Totals in 3D (forces N, heat rates W, volumes m^3) are
+the modelled body's: the half model's (half the machine's) or the full model's (the machine's).
 
 The paper gives no 3D dimensions: the defaults are our choice (docs/design.md section 3),
 slider half-width 5 mm, base 10 mm, glass strip over ``|z| <= 2.5 mm`` (half the slider's
@@ -16,13 +19,19 @@ from __future__ import annotations
 import json
 
 from .geometry import build_meshes, geometry_from_scenario
-from .solid_geometry import SceneGeometry3D, build_meshes_3d
+from .solid_geometry import SYMMETRIES, SceneGeometry3D, build_meshes_3d
 from ..keys import SIZE, SPACING, Key, shown
 
 KEYS = (
     Key("geometry.dimension", int, 2, "1",
         "2: the plane-strain x-y scene; 3: the paper's 3D half model (symmetry plane z = 0), "
         "with the same kinds on hexahedral meshes", min=2, max=3),
+    Key("geometry.symmetry", str, SYMMETRIES[0], "",
+        "3D: 'half' (the half model z in [0, w] with the symmetry plane z = 0, u_z = 0 there; its "
+        "totals, e.g. loading.normal.force in N, are half the machine's) or 'none' (the full "
+        "model z in [-w, w], the mesh mirrored about z = 0, no symmetry constraint, for a contact "
+        "with no symmetry plane such as pin-on-disc; its totals are the whole body's, "
+        "loading.normal.force is the machine's load); 2D refuses 'none'", choices=SYMMETRIES),
     Key("geometry.slider_half_width", float, 5e-3, "m", "3D: slider half-width w_s (z)",
         **SIZE),
     Key("geometry.base_half_width", float, 10e-3, "m", "3D: base half-width w_b (z)", **SIZE),
@@ -56,18 +65,22 @@ PLANE_ONLY = {
 
 #: what the plane-strain scene cannot hold: key -> (the value, why)
 SOLID_ONLY = {"geometry.slider_shape": ("sphere", "a ball's point contact has no plane-strain "
-                                                  "section per unit depth")}
+                                                  "section per unit depth"),
+              "geometry.symmetry": ("none", "the plane-strain scene has no z to mirror")}
 
 
 def in_plane_scene(get, effective_modulus: float, load: float | None):
     """(the in-plane :class:`components.bodies.geometry.SceneGeometry`, the load it is sized by): in 2D
-    the largest normal force (N/m) itself; in 3D the half model's force (N) spread over the
-    slider's half-width w_s (N/m) for the shapes extruded along z, the half model's force (N)
-    for the sphere (whose Hertz radius takes the whole ball's, twice it); None under
-    displacement control."""
-    if load is not None and get("geometry.dimension") == 3 and \
-            get("geometry.slider_shape") != "sphere":
-        load = load / get("geometry.slider_half_width")
+    the largest normal force (N/m) itself; in 3D the half model's share (N; the full model's
+    ``load``, the machine's, halved) spread over the slider's half-width w_s (N/m) for the
+    shapes extruded along z, that share (N) for the sphere (whose Hertz radius takes the whole
+    ball's, twice it); None under displacement control. So a full model under F and the half
+    model under F/2 get the same in-plane scene."""
+    if load is not None and get("geometry.dimension") == 3:
+        if get("geometry.symmetry") == "none":
+            load = load / 2
+        if get("geometry.slider_shape") != "sphere":
+            load = load / get("geometry.slider_half_width")
     return geometry_from_scenario(get, effective_modulus, load), load
 
 
@@ -85,7 +98,8 @@ def _solid(get, effective_modulus: float, load: float | None):
                                base_half_width=get("geometry.base_half_width"),
                                glass_half_width=get("geometry.glass_half_width"),
                                edge_spacing=get("mesh.edge_spacing"),
-                               width_spacing=get("mesh.width_spacing"))
+                               width_spacing=get("mesh.width_spacing"),
+                               symmetry=get("geometry.symmetry"))
     f = get("mesh.refinement")
     return geometry, build_meshes_3d(geometry, f if f > 0 else 2 ** get("mesh.level"))
 
@@ -96,7 +110,7 @@ BUILDERS = {2: _plane, 3: _solid}
 def scene_meshes(get, effective_modulus: float, load: float | None):
     """(geometry, (slider, base) meshes) of a scenario (``get``: dotted key -> SI value) in its
     ``geometry.dimension``. effective_modulus: E* of the pair (Pa); load: the largest normal
-    force (N/m; 3D: N, the half model's), None under displacement control. The geometry's
+    force (N/m; 3D: N, the modelled body's total), None under displacement control. The geometry's
     ``in_glass(points)`` tells
     which base contact nodes belong to the glass region."""
     return BUILDERS[get("geometry.dimension")](get, effective_modulus, load)
@@ -110,7 +124,7 @@ def dimension_checks(v: dict) -> list[str]:
     if v["geometry.dimension"] != 3:
         return [f"{shown(v, key)} is 3D only ({why}): set geometry.dimension = 3"
                 for key, (value, why) in SOLID_ONLY.items() if v.get(key) == value]
-    errors = [f"{shown(v, key)} is 2D only: the 3D half model has {key} in "
+    errors = [f"{shown(v, key)} is 2D only: the 3D model has {key} in "
               f"{json.dumps(list(allowed))} ({why})"
               for key, (allowed, why) in PLANE_ONLY.items() if key in v and v[key] not in allowed]
     pairs = [("geometry.slider_half_width", "geometry.base_half_width")]

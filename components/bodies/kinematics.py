@@ -17,8 +17,9 @@ Before ``t_slide`` nothing slides. The speed of a window is the one at its end, 
 moves as the window before it.
 
 Units: m, s; the normal force in N/m (per unit depth) in 2D and in N in 3D, where it is the
-modelled half model's total (half the machine's load; one rule for inputs and outputs: the 3D
-outputs are totals of the half model too).
+modelled body's total: the half model's (``geometry.symmetry = "half"``: half the machine's
+load) or the full model's (``"none"``: the machine's load); one rule for inputs and outputs: the
+3D outputs are totals of the modelled body too.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from ..keys import INSTANT, LINE_FORCE, SIZE, Key
 MOTIONS = ("sinusoidal", "triangular", "continuous")
 CONTROLS = ("displacement", "force")
 BODIES = ("slider", "base")
-FORCE_UNIT = "N/m (3D: N)"  # the normal force: per unit depth in 2D, the half model's total in 3D
+FORCE_UNIT = "N/m (3D: N)"  # the normal force: per unit depth in 2D, the modelled body's total in 3D
 
 LOADING_KEYS = (
     Key("loading.motion", str, MOTIONS[0], "",
@@ -60,7 +61,8 @@ LOADING_KEYS = (
     Key("loading.normal.force", float, 0.0, FORCE_UNIT,
         "force control: constant normal force, ramped smoothly (cubic smoothstep) from 0 over "
         "[0, t_press]; used when loading.normal.times is empty. 2D: per unit depth (N/m); 3D: "
-        "the half model's total (N), half the machine's load",
+        "the modelled body's total (N): the half model's, half the machine's load "
+        "(geometry.symmetry = 'half'), or the machine's load (the full model, 'none')",
         **LINE_FORCE),
     Key("loading.normal.times", list[float], [], "s",
         "force control: times of a tabulated force history (increasing; empty: the constant "
@@ -68,14 +70,14 @@ LOADING_KEYS = (
         **INSTANT),
     Key("loading.normal.values", list[float], [], FORCE_UNIT,
         "force control: the tabulated normal force at loading.normal.times (2D: N/m per unit "
-        "depth; 3D: N, the half model's total, half the machine's load)",
+        "depth; 3D: N, the modelled body's total as for loading.normal.force)",
         **LINE_FORCE),
 )
 
 
 def force_unit(dimension: int) -> str:
     """The unit of the normal force in ``geometry.dimension`` 2 (N/m, per unit depth) or 3 (N,
-    the half model's total)."""
+    the modelled body's total)."""
     return "N/m" if dimension == 2 else "N"
 
 

@@ -1,9 +1,15 @@
-"""Geometry and hexahedral meshes of the paper's 3D half model (docs/design.md section 3), in metres.
+"""Geometry and hexahedral meshes of the paper's 3D half model (docs/design.md section 3) and of
+the full 3D model, in metres.
 
-Frame as in 2D (:mod:`components.bodies.geometry`) with z across the sliding: the symmetry plane is
-z = 0. The slider fills ``[-L_s/2, L_s/2] x [0, H_s] x [0, w_s]`` in its own frame, the base
+Frame as in 2D (:mod:`components.bodies.geometry`) with z across the sliding. The half model
+(``symmetry = "half"``) has its symmetry plane at z = 0: the slider fills
+``[-L_s/2, L_s/2] x [0, H_s] x [0, w_s]`` in its own frame, the base
 ``[-L_b/2, L_b/2] x [-H_b, 0] x [0, w_b]``; the glass strip is the base region
-``[x0, x1] x [-depth, 0] x [0, w_g]`` ("partly through the thickness" when w_g < w_b).
+``[x0, x1] x [-depth, 0] x [0, w_g]`` ("partly through the thickness" when w_g < w_b). The full
+model (``symmetry = "none"``, where no symmetry plane exists) spans ``|z| <= w`` instead: its z
+lines are the half model's mirrored about z = 0 (after the refinement, so the mesh is mirror
+symmetric and z = 0 stays a grid line, where the midpoint lies), the footprint ``|z| <= w_s``,
+the strip ``|z| <= w_g``.
 
 Grid lines: x and y are the 2D scene's level-0 lines (graded towards the contact, through the
 glass edges); z is graded towards the slider's edge z = w_s from ``edge_spacing`` by ``grading``
@@ -22,7 +28,8 @@ Boundaries of both meshes: ``contact`` (the slider's whole y = 0 face; on the ba
 its top face y = 0 that the slider can reach, ``|x| <= L_s/2 + A`` out to the next grid line
 where the graded zone has none there, ``z <= w_s``), ``surface``
 (the whole y = 0 face), ``top`` (slider) / ``bottom`` (base), ``left``/``right`` (x faces),
-``symmetry`` (z = 0) and ``side`` (z = w). Subdomains of the base with a strip: ``glass``,
+``symmetry`` (z = 0, the half model only) and ``side`` (z = w; both faces |z| = w in the full
+model). Subdomains of the base with a strip: ``glass``,
 ``substrate``.
 """
 
@@ -36,11 +43,16 @@ from .geometry import (SceneGeometry, base_lines, contact_zone, graded, on_profi
                        slider_lines, subdivide, uniform, union)
 
 
+#: ``geometry.symmetry``: the half model about the plane z = 0, or the full model (no symmetry)
+SYMMETRIES = ("half", "none")
+
+
 @dataclass(frozen=True)
 class SceneGeometry3D:
-    """Sizes (m) of the 3D half model: the in-plane scene ``plane`` (a 2D SceneGeometry, whose
-    ``glass`` is ``(x0, x1, depth)`` or None), half-widths of slider, base and glass strip, and the
-    z spacings of level 0 (``edge_spacing`` at the slider edge, at most ``width_spacing``)."""
+    """Sizes (m) of the 3D model: the in-plane scene ``plane`` (a 2D SceneGeometry, whose
+    ``glass`` is ``(x0, x1, depth)`` or None), half-widths of slider, base and glass strip, the
+    z spacings of level 0 (``edge_spacing`` at the slider edge, at most ``width_spacing``), and
+    ``symmetry`` (:data:`SYMMETRIES`: the half model z >= 0 or the full model |z| <= w)."""
 
     plane: SceneGeometry = SceneGeometry()
     slider_half_width: float = 5e-3
@@ -48,8 +60,11 @@ class SceneGeometry3D:
     glass_half_width: float = 2.5e-3
     edge_spacing: float = 0.5e-3
     width_spacing: float = 1.5e-3
+    symmetry: str = "half"
 
     def __post_init__(self):
+        if self.symmetry not in SYMMETRIES:
+            raise ValueError(f"geometry.symmetry = {self.symmetry!r}; expected one of {SYMMETRIES}")
         for name in ("slider_half_width", "base_half_width", "glass_half_width", "edge_spacing",
                      "width_spacing"):
             if not getattr(self, name) > 0:
@@ -68,9 +83,9 @@ class SceneGeometry3D:
 
     def in_glass(self, points: np.ndarray) -> np.ndarray:
         """Which base contact nodes at ``points`` (n, 3) (m) belong to the glass region: the 2D
-        scene's ``x0 <= x <= x1`` and ``z <= w_g``."""
+        scene's ``x0 <= x <= x1`` and ``|z| <= w_g``."""
         return (self.plane.in_glass(points)
-                & (points[:, 2] <= self.glass_half_width * (1 + 1e-12)))
+                & (np.abs(points[:, 2]) <= self.glass_half_width * (1 + 1e-12)))
 
     @property
     def swept_half_length(self) -> float:
@@ -92,7 +107,7 @@ def capped(length: float, first: float, ratio: float, cap: float) -> np.ndarray:
 
 
 def z_lines(g: SceneGeometry3D, glass: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Level-0 z lines of the slider and the base (m)."""
+    """Level-0 z lines of the slider and the base (m), from z = 0 outwards (the half model's)."""
     ws, wb = g.slider_half_width, g.base_half_width
     if g.plane.slider_shape == "sphere":  # fine about the contact at z = 0, graded outwards
         zone, spacing = min(contact_zone(g.plane), ws), g.plane.contact_spacing
@@ -112,14 +127,22 @@ def z_lines(g: SceneGeometry3D, glass: bool) -> tuple[np.ndarray, np.ndarray]:
     return zs, zb
 
 
+def mirrored(z: np.ndarray) -> np.ndarray:
+    """The lines ``z`` (from 0 outwards, m) and their mirror images ``-z``: z = 0 kept once."""
+    return np.concatenate([-z[:0:-1], z])
+
+
 def mesh_lines(g: SceneGeometry3D, factor: int):
-    """Grid lines ((x, y, z) of the slider, (x, y, z) of the base) at refinement ``factor``."""
+    """Grid lines ((x, y, z) of the slider, (x, y, z) of the base) at refinement ``factor``; the
+    full model's z lines mirrored about z = 0 after the refinement."""
     glass = g.plane.glass is not None
-    zs, zb = z_lines(g, glass)
+    zs, zb = (subdivide(z, factor) for z in z_lines(g, glass))
+    if g.symmetry == "none":
+        zs, zb = mirrored(zs), mirrored(zb)
     xs, ys = slider_lines(g.plane)
     xb, yb = base_lines(g.plane)
-    return (tuple(subdivide(a, factor) for a in (xs, ys, zs)),
-            tuple(subdivide(a, factor) for a in (xb, yb, zb)))
+    return (tuple(subdivide(a, factor) for a in (xs, ys)) + (zs,),
+            tuple(subdivide(a, factor) for a in (xb, yb)) + (zb,))
 
 
 def build_meshes_3d(g: SceneGeometry3D, factor: int):
@@ -134,15 +157,17 @@ def build_meshes_3d(g: SceneGeometry3D, factor: int):
     reach = xb[xb >= g.swept_half_length - tol].min()  # the first base line the slider can't pass
 
     def faces(far: str, far_y: float, half_length: float, width: float, footprint):
-        return {
+        named = {
             "contact": lambda x: (np.abs(x[1]) < tol) & footprint(x),
             "surface": lambda x: np.abs(x[1]) < tol,
             far: lambda x: np.abs(x[1] - far_y) < tol,
             "left": lambda x: np.abs(x[0] + half_length) < tol,
             "right": lambda x: np.abs(x[0] - half_length) < tol,
-            "symmetry": lambda x: np.abs(x[2]) < tol,
-            "side": lambda x: np.abs(x[2] - width) < tol,
+            "side": lambda x: np.abs(np.abs(x[2]) - width) < tol,
         }
+        if g.symmetry == "half":
+            named["symmetry"] = lambda x: np.abs(x[2]) < tol
+        return named
 
     slider = MeshHex1.init_tensor(xs, ys, zs).with_boundaries(
         faces("top", p.slider_height, p.slider_length / 2, ws, lambda x: np.ones(x.shape[1:], bool)))
@@ -150,11 +175,11 @@ def build_meshes_3d(g: SceneGeometry3D, factor: int):
         slider = on_profile(slider, p)
     base = MeshHex1.init_tensor(xb, yb, zb).with_boundaries(
         faces("bottom", -p.base_height, p.base_length / 2, wb,
-              lambda x: (np.abs(x[0]) <= reach + tol) & (x[2] <= ws + tol)))
+              lambda x: (np.abs(x[0]) <= reach + tol) & (np.abs(x[2]) <= ws + tol)))
     if p.glass is not None:
         x0, x1, depth = p.glass
         wg = g.glass_half_width
         in_glass = lambda x: ((x[0] > x0) & (x[0] < x1) & (x[1] > -depth)  # noqa: E731
-                              & (x[2] < wg))
+                              & (np.abs(x[2]) < wg))
         base = base.with_subdomains({"glass": in_glass, "substrate": lambda x: ~in_glass(x)})
     return slider, base

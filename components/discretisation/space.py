@@ -6,8 +6,8 @@ structural, thermal and ALE models are written once against this interface, and
 
 - :class:`Plane` (2D quadrilaterals, plane strain): quantities per unit depth (forces N/m, heat
   rates W/m, areas m^2); elasticity and stress by scikit-fem forms; SuperLU always.
-- :class:`Solid` (3D trilinear hexahedra, the half model with its symmetry plane z = 0): totals
-  (N, W, m^3); elasticity, stress, volumes and Jacobians by the vectorised kernels of
+- :class:`Solid` (3D trilinear hexahedra: the half model with its symmetry plane z = 0, or the
+  full model where the mesh has no ``symmetry`` boundary): totals of the modelled body (N, W, m^3); elasticity, stress, volumes and Jacobians by the vectorised kernels of
   :mod:`components.discretisation.hex8`; the sparse solver of ``solver.sparse`` (PARDISO by default).
 
 What a space provides: the elasticity operators and nodal stresses (:meth:`elasticity`), the
@@ -200,10 +200,12 @@ class Plane:
 
 @dataclasses.dataclass(frozen=True)
 class Solid:
-    """3D trilinear hexahedra, totals of the half model; ``solver_method``: ``auto`` |
-    ``pardiso`` | ``superlu`` (:mod:`components.discretisation.solvers`)."""
+    """3D trilinear hexahedra, totals of the modelled body; ``solver_method``: ``auto`` |
+    ``pardiso`` | ``superlu`` (:mod:`components.discretisation.solvers`); ``half``: the half model
+    (u_z = 0 on its symmetry plane) or the full model (no symmetry constraint)."""
 
     solver_method: str = "auto"
+    half: bool = True
     dim = 3
     axes = (0, 2)  # tangential axes of the contact face: x and z
     condense_block = 128  # right-hand sides per back-solve (memory: 8 B x free DOFs x block)
@@ -225,15 +227,15 @@ class Solid:
         """Ports with per-depth units (N/m, W/m, m^2) as the half model's totals (N, W, m^3)."""
         return tuple(dataclasses.replace(p, unit=cls.total_unit(p.unit)) for p in ports)
 
-    @staticmethod
-    def constraints(far: str, side_faces: str) -> dict[str, tuple[int, ...]]:
-        """The far face ``far`` clamped, ``u_z = 0`` on the symmetry plane, and on the outer z
-        faces too with ``side_faces = "plane-strain"``."""
+    def constraints(self, far: str, side_faces: str) -> dict[str, tuple[int, ...]]:
+        """The far face ``far`` clamped, ``u_z = 0`` on the half model's symmetry plane, and on
+        the outer z faces too with ``side_faces = "plane-strain"``."""
         if side_faces not in SIDE_FACES:
             raise ValueError(f"structural.side_faces = {side_faces!r}; expected one of "
                              f"{SIDE_FACES}")
         side = {"side": (2,)} if side_faces == "plane-strain" else {}
-        return {far: (0, 1, 2), "symmetry": (2,), **side}
+        symmetry = {"symmetry": (2,)} if self.half else {}
+        return {far: (0, 1, 2), **symmetry, **side}
 
     @staticmethod
     def elasticity(mesh, materials) -> SolidElasticity:
@@ -288,11 +290,14 @@ TOTAL_UNITS = {"N/m": "N", "W/m": "W", "J/m": "J", "m^2": "m^3"}
 
 
 def space_of(mesh, solver_method: str = "auto") -> Plane | Solid:
-    """The space of ``mesh``'s dimension (2: :class:`Plane`, 3: :class:`Solid`), with the
-    sparse solver ``solver_method`` where the space chooses one."""
+    """The space of ``mesh``'s dimension (2: :class:`Plane`, 3: :class:`Solid`, the half model
+    where the mesh has a ``symmetry`` boundary), with the sparse solver ``solver_method`` where
+    the space chooses one."""
     dim = mesh.p.shape[0]
     if dim not in SPACES:
         raise ValueError(f"a mesh of dimension {dim}: the spaces are {sorted(SPACES)}D")
+    if dim == 3:
+        return Solid(solver_method, half="symmetry" in (mesh.boundaries or {}))
     return SPACES[dim](solver_method)
 
 

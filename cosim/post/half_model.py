@@ -1,13 +1,17 @@
-"""Outputs of a 3D half-model run, drawn from ``results.h5`` alone (matplotlib headless, pyvista).
+"""Outputs of a 3D run (the half model or the full one), drawn from ``results.h5`` alone
+(matplotlib headless, pyvista).
 
 Figures (:func:`run_figures_3d`):
 
 - ``wear_midpoints.png``, ``temperatures.png``: as in 2D (the midpoint is the contact node at
-  x = 0 on the symmetry plane z = 0; paper Figs. 10-11 come from these histories in a batch);
+  x = 0 on the plane z = 0; paper Figs. 10-11 come from these histories in a batch);
 - ``recession_maps.png`` (paper Figs. 8-9): the recession h (µm) over the slider's and the base's
-  contact faces (x, z) at each snapshot time and the end, mirrored about z = 0 to the full width;
+  contact faces (x, z) at each snapshot time and the end; a half model's faces (no contact node
+  at z < 0: the mesh records the symmetry) mirrored about z = 0 to the full width, a full
+  model's drawn as they are;
 - ``von_mises_contours.png``, ``temperature_contours.png`` (paper Figs. 6-7): the fields on the
-  symmetry plane z = 0, the slider drawn at its offset X above the base, in the 2D figures'
+  plane z = 0 (the half model's symmetry plane; in the full model the faces of its z >= 0
+  elements there, each once), the slider drawn at its offset X above the base, in the 2D figures'
   window around the contact zone (:func:`cosim.post.figures.contact_window`), one colour bar
   per body;
 - ``wear_and_friction.png`` and ``fretting_loops.png`` (reciprocating motions):
@@ -76,8 +80,16 @@ def run_figures_3d(h5_path: Path, out: Path) -> list[Path]:
         + tribology.loop_figure(h5_path, out, f"{title}, 3D")
 
 
-def _mirrored(x: np.ndarray, z: np.ndarray, values: np.ndarray):
-    """Points and values of a half face (z >= 0) mirrored to the full width."""
+def is_half(z: np.ndarray) -> bool:
+    """Whether contact nodes at ``z`` (m) are the half model's (none at z < 0) rather than the
+    full model's."""
+    return bool(z.min() > -1e-15)
+
+
+def full_width(x: np.ndarray, z: np.ndarray, values: np.ndarray):
+    """Points and values over the full width: a half face (z >= 0) mirrored, a full one as is."""
+    if not is_half(z):
+        return x, z, values
     off = z > 1e-15
     return (np.concatenate([x, x[off]]), np.concatenate([z, -z[off]]),
             np.concatenate([values, values[off]]))
@@ -94,7 +106,7 @@ def recession_maps(face, t, times, title, path: Path, plt) -> Path:
         rows = [int(np.argmin(np.abs(t - ts))) for ts in times]
         top = 1e6 * max(float(h[rows].max()), 1e-30)
         for row, (ax, i) in enumerate(zip(axes[:, col], rows)):
-            xm, zm, hm = _mirrored(x, z, h[i])
+            xm, zm, hm = full_width(x, z, h[i])
             m = ax.tripcolor(Triangulation(1e3 * xm, 1e3 * zm), 1e6 * hm, shading="gouraud",
                              cmap="magma", vmin=0.0, vmax=top, rasterized=True)
             ax.set_aspect("equal")
@@ -103,14 +115,16 @@ def recession_maps(face, t, times, title, path: Path, plt) -> Path:
         axes[-1, col].set_xlabel(f"x in the {body} frame (mm)")
         bar = fig.colorbar(m, ax=list(axes[:, col]), fraction=0.05, aspect=30)
         bar.set_label(f"{body} recession h (µm)")
-    fig.suptitle(f"Wear over the contact surfaces — {title}, 3D (mirrored about z = 0)")
+    mirrored = " (mirrored about z = 0)" if is_half(face[BODIES[0]][1]) else ", full model"
+    fig.suptitle(f"Wear over the contact surfaces — {title}, 3D{mirrored}")
     return save(fig, path)
 
 
 def _plane_triangles(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Nodes on the symmetry plane z = 0 (indices) and the triangles of the hex faces there."""
+    """Nodes on the plane z = 0 (indices) and the triangles of the hex faces there, each face
+    once: that of its element on the side z >= 0 (the full model has elements on both)."""
     on = np.abs(points[:, 2]) < 1e-12
-    quads = [c[on[c]] for c in cells if on[c].sum() == 4]
+    quads = [c[on[c]] for c in cells if on[c].sum() == 4 and points[c, 2].max() > 0]
     tris = []
     for q in quads:  # order the face's corners around its centre
         xy = points[q][:, :2]
@@ -123,7 +137,8 @@ def _plane_triangles(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray,
 
 
 def symmetry_plane_contours(h5_path: Path, out: Path, title: str, plt) -> list[Path]:
-    """``von_mises_contours.png`` and ``temperature_contours.png`` on the plane z = 0."""
+    """``von_mises_contours.png`` and ``temperature_contours.png`` on the plane z = 0 (the half
+    model's symmetry plane, the full model's mid-plane)."""
     from matplotlib.tri import Triangulation
 
     fields = {"von_mises_contours.png": ("von_mises", 1e-6, "von Mises stress", "MPa"),
@@ -161,7 +176,7 @@ def symmetry_plane_contours(h5_path: Path, out: Path, title: str, plt) -> list[P
                                            scale * data[b][key], shading="gouraud", cmap=cmap,
                                            vmin=lo, vmax=hi if hi > lo else lo + 1e-9,
                                            rasterized=True)
-            ax.set_title(f"t = {ts:g} s, {offset_text(X, half)}, symmetry plane z = 0",
+            ax.set_title(f"t = {ts:g} s, {offset_text(X, half)}, plane z = 0",
                          fontsize=10)
             ax.set_xlim(-1e3 * half, 1e3 * half)
             ax.set_ylim(-1e3 * depth, 1e3 * depth)
@@ -172,6 +187,6 @@ def symmetry_plane_contours(h5_path: Path, out: Path, title: str, plt) -> list[P
         for b in BODIES[::-1]:
             bar = fig.colorbar(mappable[b], ax=list(axes[:, 0]), fraction=0.04, aspect=35, pad=0.01)
             bar.set_label(f"{b}: {quantity} ({unit})")
-        fig.suptitle(f"Contours of {quantity} on the symmetry plane — {title}, 3D")
+        fig.suptitle(f"Contours of {quantity} on the plane z = 0 — {title}, 3D")
         paths.append(save(fig, out / name))
     return paths

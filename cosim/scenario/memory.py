@@ -112,7 +112,8 @@ def _capped(length: float, first: float, ratio: float, cap: float) -> float:
 def body_sizes(v: dict[str, Any]) -> dict[str, Body]:
     """Nodes and contact nodes of each body's mesh (``v``: dotted key -> value of a checked
     scenario), counted from the grid-line rules of :mod:`components.bodies.geometry` and
-    :mod:`components.bodies.solid_geometry` without building them. Raises ValueError where the scene
+    :mod:`components.bodies.solid_geometry` (the full 3D model: twice the z intervals, mirrored)
+    without building them. Raises ValueError where the scene
     cannot be meshed (the message names the keys)."""
     get = v.__getitem__
     load = normal_load_from_scenario(get)
@@ -138,6 +139,8 @@ def body_sizes(v: dict[str, Any]) -> dict[str, Body]:
     else:
         slider_z = _capped(ws, edge, ratio, width)
     base_z = slider_z + _graded(wb - ws, edge, ratio)
+    if v["geometry.symmetry"] == "none":  # the full model: the z intervals mirrored about z = 0
+        slider_z, base_z = 2 * slider_z, 2 * base_z
     f = float(v["mesh.refinement"] or 2 ** v["mesh.level"])
     under = (f * 2 * math.ceil(swept / s) + 1) * (f * slider_z + 1)  # base contact: the footprint
     return {"slider": Body((f * slider_x + 1) * (f * slider_y + 1) * (f * slider_z + 1),
