@@ -124,7 +124,7 @@ def dimension_checks(v: dict) -> list[str]:
     if v["geometry.dimension"] != 3:
         return [f"{shown(v, key)} is 3D only ({why}): set geometry.dimension = 3"
                 for key, (value, why) in SOLID_ONLY.items() if v.get(key) == value]
-    errors = [f"{shown(v, key)} is 2D only: the 3D model has {key} in "
+    errors = [f"{shown(v, key)} is 2D only: the 3D half model has {key} in "
               f"{json.dumps(list(allowed))} ({why})"
               for key, (allowed, why) in PLANE_ONLY.items() if key in v and v[key] not in allowed]
     pairs = [("geometry.slider_half_width", "geometry.base_half_width")]
