@@ -129,9 +129,10 @@ def test_the_full_model_reproduces_the_half_model_on_the_flat_reference(tmp_path
     nodes, mirrored, within 3e-7 of p's peak (measured 8.7e-8), and its total normal force is
     twice the half model's at the same press within 3e-8 (measured 7.6e-9). The full model's
     z = 0 is a grid line, so the midpoint is the same node. Planted faults: the mirror dropping
-    the line z = 0 fails the node match; keeping u_z = 0 on z = 0 in the full model is NOT
-    caught here (the symmetric solution has u_z = 0 there: measured the same agreement), only by
-    the constraint check of the mesh test above. About 35 s."""
+    the line z = 0 moves the midpoint off z = 0 and fails the midpoint wear (9.4e-10 against
+    the bound 1.3e-15 m); keeping u_z = 0 on z = 0 in the full model is NOT caught here (the
+    symmetric solution has u_z = 0 there: planted, this test passed), only by the constraint
+    check of the mesh test above. About 35 s."""
     sets = COARSE_3D + QUIET + ["loading.t_end=2.5"]
     runs = {}
     for symmetry in ("half", "none"):
@@ -164,7 +165,7 @@ def test_force_control_on_the_full_sphere_carries_the_machines_load(tmp_path):
     share of the load sizes it), and its recorded force is 200 N in every window after the press
     to 1e-8 (measured round-off). Planted fault: sizing the full model's mesh by the whole load
     (no halving in components.bodies.domain.in_plane_scene) grades it to another Hertz radius:
-    the node match fails. About 15 s."""
+    the node match fails (nodes 0.1 mm apart). About 15 s."""
     runs = {}
     for symmetry, force in (("half", 100.0), ("none", 200.0)):
         folder = tmp_path / symmetry
