@@ -129,9 +129,11 @@ class ThermalRole(Component, Protocol):
     def heat_balance(self) -> dict[str, float]:
         """The heat account of the last step (J/m in 2D), in the time scheme's own discrete
         form: ``stored_slider``, ``stored_base`` (change of the heat stored in each body over the
-        step), ``lost`` (heat that left through the bodies' boundaries) and ``mesh`` (heat the
-        ALE mesh-velocity term brought in). With the step's frictional heat ``dt heat_friction``
-        they balance, ``dt heat_friction + mesh = stored_slider + stored_base + lost``, to
+        step), ``lost`` (heat that left through the bodies' boundaries), ``mesh`` (heat the
+        ALE mesh-velocity term brought in), ``advected_in`` and ``advected_out`` (heat a rotating
+        body's material flow carried in and out). With the step's frictional heat ``dt
+        heat_friction`` they balance, ``dt heat_friction + mesh + advected_in = stored_slider +
+        stored_base + lost + advected_out``, to
         round-off when the component is right (the run's heat audit, cosim/post/audits.py)."""
 
 

@@ -78,7 +78,7 @@ SERIES = ("X", "normal_force", "tangential_force", "heat_slider", "heat_base", "
 TRIBOLOGY = ("sliding_distance", "friction_coefficient")
 #: /global series of the thermal component's heat account (J/m; 0 in an isothermal scene)
 HEAT_ACCOUNT = ("stored_heat_slider", "stored_heat_base", "heat_step_stored", "heat_step_lost",
-                "heat_step_mesh")
+                "heat_step_mesh", "heat_step_advected_in", "heat_step_advected_out")
 #: HDF5 file format: 1.10's (smaller object headers and chunk indices than the earliest format)
 LIBVER = ("v110", "v110")
 #: the SI unit of each dataset (name pattern, first match; the 2D per-unit-depth units)
@@ -387,7 +387,8 @@ class Recorder:
         b = th.heat_balance()
         return {"stored_heat_slider": stored_s, "stored_heat_base": stored_b,
                 "heat_step_stored": b["stored_slider"] + b["stored_base"],
-                "heat_step_lost": b["lost"], "heat_step_mesh": b["mesh"]}
+                "heat_step_lost": b["lost"], "heat_step_mesh": b["mesh"],
+                "heat_step_advected_in": b["advected_in"], "heat_step_advected_out": b["advected_out"]}
 
     def state_fields(self) -> dict[str, np.ndarray]:
         """The nodal fields of the scene's last accepted state, as a snapshot stores them:

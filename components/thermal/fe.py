@@ -59,6 +59,7 @@ import scipy.sparse as sp
 
 from . import partition as partition_laws
 from ..contract import ComponentError, NativeComponent, Port
+from .advection import ADVECTION_KEYS, Advection, MaterialFlow, flow_of, mirror_nodes
 from .heat_boundary import BOUNDARY_KEYS, HeatBoundary, boundary_of
 from ..discretisation.fe import (Factorization, boundary_weights, contact_nodes, element_field, element_materials,
                  scalar_basis)
@@ -147,14 +148,21 @@ class HeatBody:
     materials: one Material per element. solver: ``A -> factorisation``
     (:mod:`components.discretisation.solvers`; default: that of the mesh's space, :mod:`components.discretisation.space`).
     conditions: the body's convection and held faces (:class:`HeatBoundary`; None: insulated).
+    flow: the rigid flow of the body's material through the mesh (a rotating body in the
+    contact's frame, :mod:`components.thermal.advection`; None: at rest), which adds the
+    stabilised ``rho c (w . grad T)`` and the weak inflow condition.
     """
 
     def __init__(self, mesh, materials: list[Material], boundary: str = "contact",
-                 solver=None, conditions: HeatBoundary | None = None):
+                 solver=None, conditions: HeatBoundary | None = None,
+                 flow: MaterialFlow | None = None):
         self.mesh = mesh
         self.materials = materials
         self.solver = space_of(mesh).solver if solver is None else solver
         self.conditions = HeatBoundary() if conditions is None else conditions
+        self.flow = flow
+        self.mirror = (None if flow is None else np.arange(mesh.p.shape[1])
+                       if flow.inflow == "held" else mirror_nodes(mesh.p, np.arange(mesh.p.shape[1])))
         self.nodes = contact_nodes(mesh, boundary)
         self.boundary = boundary
         self._cache: OrderedDict[tuple[float, float], Factorization] = OrderedDict()
@@ -187,21 +195,32 @@ class HeatBody:
             self.C = BilinearForm(convection).assemble(basis, rc=rho_c, **comps)  # J/K per dt
         else:
             self.C = None
+        self.advection = (None if self.flow is None
+                          else Advection(mesh, self.materials, self.flow, self.mirror))
         self.weights = boundary_weights(mesh, self.nodes, self.boundary)
         self.H = self.conditions.robin(mesh)  # W/K: the convection faces (None: insulated)
         self.held, self.T_held = self.conditions.held_values(mesh)
         self.free = np.setdiff1d(np.arange(mesh.p.shape[1]), self.held)
         self._cache.clear()
 
+    @property
+    def mass(self):
+        """The mass the time derivative is tested with (J/K): ``M``, plus the SUPG term ``Ms``
+        of a flowing body (:mod:`components.thermal.advection`; it adds no heat, ``1^T Ms =
+        0``)."""
+        return self.M if self.advection is None else self.M + self.advection.Ms
+
     def operator(self, c0: float, dt: float, carry: bool = False) -> tuple:
         """``A = c0 M + dt (K + H)`` (``- C`` with ``carry``: the step that carries the field
-        along the last mesh motion), its block of free rows and held columns (None: none held),
-        and the factorisation of its free block (the nodes not held), cached per
-        (c0, dt, carry)."""
+        along the last mesh motion; with a material flow ``c0 Ms + dt (C_w + B)`` besides), its
+        block of free rows and held columns (None: none held), and the factorisation of its free
+        block (the nodes not held), cached per (c0, dt, carry)."""
         carry = carry and self.C is not None
         key = (round(c0, 12), dt, carry)
         if key not in self._cache:
-            A = c0 * self.M + dt * (self.K if self.H is None else self.K + self.H)
+            A = c0 * self.mass + dt * (self.K if self.H is None else self.K + self.H)
+            if self.advection is not None:
+                A = A + dt * (self.advection.C + self.advection.B)
             A = sp.csr_matrix(A - self.C if carry else A)
             if self.held.size == 0:
                 self._cache[key] = A, None, self.solver(sp.csc_matrix(A))
@@ -221,12 +240,15 @@ class HeatBody:
 
         T_prev None ⇒ implicit Euler, else variable-step BDF2 with ratio dt/dt_prev.
         contact_load: nodal heat rate into the contact nodes (W/m in 2D). carry: this step
-        solves the ALE form with the mesh motion of the last :meth:`assemble`.
+        solves the ALE form with the mesh motion of the last :meth:`assemble`. A flowing body
+        takes its inflow temperature from ``T`` (:mod:`components.thermal.advection`).
         """
         c0, c1, c2 = time_weights(dt, dt_prev, T_prev is not None)
         hist = T if T_prev is None else (-c1) * T - c2 * T_prev
-        rhs = self.M @ hist
+        rhs = self.mass @ hist
         rhs[self.nodes] += dt * contact_load
+        if self.advection is not None:
+            rhs += dt * (self.advection.B @ self.advection.inflow(T))
         if self.H is not None:
             rhs += dt * self.conditions.T_ambient * np.asarray(self.H.sum(axis=1)).ravel()
         A, coupling, factor = self.operator(c0, dt, carry)
@@ -246,18 +268,20 @@ class HeatBody:
         return float(self.heat_capacity @ (T - T0))
 
     def step_heat(self, T_new: np.ndarray, T: np.ndarray, T_prev: np.ndarray | None, dt: float,
-                  dt_prev: float, T0: float, carry: bool = False) -> tuple[float, float]:
+                  dt_prev: float, T0: float, carry: bool = False) -> tuple[float, ...]:
         """The heat account of the step ``T -> T_new`` (J/m in 2D) that :meth:`step` made with
         the same arguments: the change of stored heat in the scheme's discrete form (implicit
-        Euler if ``T_prev`` is None, else variable-step BDF2), and the heat the ALE mesh-velocity
-        term brought in (``1^T C T_new`` on the step that carries the field, else 0)."""
+        Euler if ``T_prev`` is None, else variable-step BDF2), the heat the ALE mesh-velocity
+        term brought in (``1^T C T_new`` on the step that carries the field, else 0), and the
+        heat a material flow advected in and out (above T0; 0 without one)."""
         if T_prev is None:
             change = T_new - T
         else:
             c0, c1, c2 = time_weights(dt, dt_prev, True)
             change = c0 * (T_new - T0) + c1 * (T - T0) + c2 * (T_prev - T0)
         mesh = float(np.sum(self.C @ T_new)) if carry and self.C is not None else 0.0
-        return float(self.heat_capacity @ change), mesh
+        advected = (0.0, 0.0) if self.advection is None else self.advection.heat(T_new, T, dt, T0)
+        return float(self.heat_capacity @ change), mesh, *advected
 
 
 @register
@@ -270,7 +294,9 @@ class ThermalComponent(NativeComponent):
     fields: also output the full nodal fields ``T_slider_field``, ``T_base_field``.
     conditions: body -> its convection and held faces (:class:`HeatBoundary`; a body not named
     is insulated). restart: t (s) -> whether a step starting at t restarts BDF2 with implicit
-    Euler (default: none but the first).
+    Euler (default: none but the first). flows: body -> the flow of its material through its
+    mesh (the rotating body of a continuous motion, :mod:`components.thermal.advection`; a body
+    not named is at rest).
     solver_method (3D): ``auto`` | ``pardiso`` | ``superlu``; 2D always factorises with
     SuperLU. In 3D the heat rates are the half model's (W).
     """
@@ -279,7 +305,7 @@ class ThermalComponent(NativeComponent):
     dimensions = (2, 3)
     scenario_keys = (PARTITION_KEY, Key("thermal.scheme", str, "bdf2", "",
                                         "fe: time integrator of heat conduction", choices=SCHEMES),
-                     SOLVER_KEY, *BOUNDARY_KEYS)
+                     SOLVER_KEY, *BOUNDARY_KEYS, *ADVECTION_KEYS)
 
     @classmethod
     def from_scenario(cls, ctx: BuildContext) -> "ThermalComponent":
@@ -287,17 +313,20 @@ class ThermalComponent(NativeComponent):
         return cls(**thermal_arguments(ctx), scheme=g("thermal.scheme"),
                    solver_method=g("solver.sparse"),
                    conditions={body: boundary_of(g, body) for body in ("slider", "base")},
-                   restart=kinematics_from_scenario(g).speed_jumps)
+                   restart=kinematics_from_scenario(g).speed_jumps,
+                   flows={body: flow_of(g, body, ctx.meshes[body]) for body in ("slider", "base")})
 
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
                  scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
                  solver_method: str = "auto", name: str = "thermal",
                  conditions: Mapping[str, HeatBoundary] | None = None,
-                 restart: Callable[[float], bool] | None = None):
+                 restart: Callable[[float], bool] | None = None,
+                 flows: Mapping[str, MaterialFlow | None] | None = None):
         check_options(partition, scheme, T0)
         self._restart = restart or (lambda t: False)
         self.conditions = dict(conditions or {})
+        self.flows = dict(flows or {})
         self.name, self.partition, self.scheme, self.T0 = name, partition, scheme, float(T0)
         self.space = space_of(slider_mesh, solver_method)
         self.slider_material = slider_material
@@ -330,7 +359,7 @@ class ThermalComponent(NativeComponent):
             "Tb": np.full(self.base.mesh.p.shape[1], self.T0),
             "Ts_prev": np.zeros(0), "Tb_prev": np.zeros(0), "dt_prev": np.zeros(1),
             "t": np.array([self.t]), "a": np.zeros(self.slider_x.size), "heat": np.zeros(3),
-            "balance": np.zeros(4), "carry": np.zeros(2),
+            "balance": np.zeros(6), "carry": np.zeros(2),
         }
 
     def do_step(self, t: float, dt: float) -> None:
@@ -344,13 +373,14 @@ class ThermalComponent(NativeComponent):
         Tb, lost_b = self.base.step(s["Tb"], prev_b, dt, s["dt_prev"][0], load_b, carry_b)
         if not (np.all(np.isfinite(Ts)) and np.all(np.isfinite(Tb))):
             raise ComponentError(f"{self.name}: temperature became non-finite at t = {t + dt} s")
-        stored_s, mesh_s = self.slider.step_heat(Ts, s["Ts"], prev_s, dt, s["dt_prev"][0],
-                                                 self.T0, carry_s)
-        stored_b, mesh_b = self.base.step_heat(Tb, s["Tb"], prev_b, dt, s["dt_prev"][0],
-                                               self.T0, carry_b)
+        stored_s, mesh_s, in_s, out_s = self.slider.step_heat(
+            Ts, s["Ts"], prev_s, dt, s["dt_prev"][0], self.T0, carry_s)
+        stored_b, mesh_b, in_b, out_b = self.base.step_heat(
+            Tb, s["Tb"], prev_b, dt, s["dt_prev"][0], self.T0, carry_b)
         s.update(Ts_prev=s["Ts"], Tb_prev=s["Tb"], Ts=Ts, Tb=Tb, dt_prev=np.array([dt]),
                  t=np.array([t + dt]), a=a, heat=np.array([load_s.sum(), load_b.sum(), q_total]),
-                 balance=np.array([stored_s, stored_b, mesh_s + mesh_b, lost_s + lost_b]),
+                 balance=np.array([stored_s, stored_b, mesh_s + mesh_b, lost_s + lost_b,
+                                  in_s + in_b, out_s + out_b]),
                  carry=np.zeros(2))
         self.t = t + dt
 
@@ -388,7 +418,7 @@ class ThermalComponent(NativeComponent):
         """One body's conduction model with its boundary conditions, factorised by the space's
         solver."""
         return HeatBody(mesh, materials, solver=self.space.solver,
-                        conditions=self.conditions.get(body))
+                        conditions=self.conditions.get(body), flow=self.flows.get(body))
 
     def surface_materials(self, base_mesh, materials: list[Material]) -> list[Material]:
         """The material of the base contact facet on each cell of the base's contact grid
@@ -429,10 +459,12 @@ class ThermalComponent(NativeComponent):
     def heat_balance(self) -> dict[str, float]:
         """The heat account of the last step (J/m), in the time scheme's discrete form (see the
         module docstring): ``stored_slider``, ``stored_base``, ``lost`` (through the convection
-        and held faces of both bodies, :mod:`components.thermal.heat_boundary`) and ``mesh`` (brought in
-        by the ALE mesh-velocity term)."""
-        stored_s, stored_b, mesh, lost = (float(x) for x in self._state["balance"])
-        return {"stored_slider": stored_s, "stored_base": stored_b, "lost": lost, "mesh": mesh}
+        and held faces of both bodies, :mod:`components.thermal.heat_boundary`), ``mesh`` (brought in
+        by the ALE mesh-velocity term), ``advected_in`` and ``advected_out`` (carried in and out
+        by the rotating body's material flow above T0, :mod:`components.thermal.advection`)."""
+        stored_s, stored_b, mesh, lost, into, out = (float(x) for x in self._state["balance"])
+        return {"stored_slider": stored_s, "stored_base": stored_b, "lost": lost, "mesh": mesh,
+                "advected_in": into, "advected_out": out}
 
     def move_mesh(self, body: str, coords: np.ndarray,
                   displacement: np.ndarray | None = None) -> None:

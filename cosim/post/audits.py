@@ -6,7 +6,8 @@ summary and a summary rebuilt from the file alone (:mod:`cosim.post.report`) com
 - **Mass**: ALE mesh area lost against ``integral of h dx`` (trapezoidal), at the end, the
   largest relative mismatch over the worn bodies.
 - **Heat** (an energy balance): in every window, the frictional heat generated,
-  ``dt integral of mu p |v|``, plus what the ALE mesh-velocity term brings in, against the change
+  ``dt integral of mu p |v|``, plus what the ALE mesh-velocity term brings in and what a rotating
+  body's material flow advects in less what it advects out, against the change
   of heat stored in both bodies (in the thermal component's time scheme's own discrete form) plus
   what left through boundaries; ``sum |residual| / sum generated``. It holds to round-off when the
   code is right (a flux not applied, a leaking boundary, a stale factorisation break it).
@@ -24,7 +25,7 @@ import numpy as np
 
 #: /global series (W/m, J/m per window) that the heat audit reads; see docs/outputs.md
 HEAT_SERIES = ("heat_slider", "heat_base", "heat_friction", "heat_step_stored", "heat_step_lost",
-               "heat_step_mesh")
+               "heat_step_mesh", "heat_step_advected_in", "heat_step_advected_out")
 
 
 def mass_audit(swept: Mapping[str, float], worn: Mapping[str, float]) -> float:
@@ -34,11 +35,13 @@ def mass_audit(swept: Mapping[str, float], worn: Mapping[str, float]) -> float:
 
 
 def heat_audit(dt: np.ndarray, series: Mapping[str, np.ndarray]) -> float:
-    """Energy balance: ``sum_n |dt_n Q_n + mesh_n - stored_n - lost_n| / sum_n dt_n Q_n`` with
-    ``Q`` the frictional power (W/m) and the per-window heats (J/m) of ``series``; 0 if no heat
-    was generated."""
+    """Energy balance: ``sum_n |dt_n Q_n + mesh_n + in_n - out_n - stored_n - lost_n| / sum_n
+    dt_n Q_n`` with ``Q`` the frictional power (W/m) and the per-window heats (J/m) of
+    ``series`` (``in``, ``out``: advected by a rotating body's material flow); 0 if no heat was
+    generated."""
     generated = dt * series["heat_friction"]
-    residual = (generated + series["heat_step_mesh"] - series["heat_step_stored"]
+    residual = (generated + series["heat_step_mesh"] + series["heat_step_advected_in"]
+                - series["heat_step_advected_out"] - series["heat_step_stored"]
                 - series["heat_step_lost"])
     total = float(np.sum(generated))
     return float(np.sum(np.abs(residual))) / total if total > 0 else 0.0

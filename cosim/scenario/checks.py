@@ -24,6 +24,7 @@ from components import registry
 from components.wear.build import shipped_laws
 from components.bodies.domain import dimension_checks
 from components.bodies.geometry import shape_checks
+from components.thermal.advection import advection_checks
 from components.thermal.heat_boundary import boundary_checks
 from components.keys import MIN_TIMEOUT, Key
 from components.bodies.kinematics import end_time, loading_checks
@@ -308,7 +309,7 @@ def cross_checks(v: dict[str, Any], schema: Schema, source: str) -> list[str]:
          "would time out (0: no watchdog)")
     errors += [f"{source}: {text}"
                for text in (loading_checks(v) + shape_checks(v) + jump_checks(v)
-                            + dimension_checks(v) + boundary_checks(v)
+                            + dimension_checks(v) + boundary_checks(v) + advection_checks(v)
                             + registry.relation_checks(v))]
     reach = v["loading.amplitude"] + v["geometry.slider_length"] / 2
     fits = [name for name, f in _SCALES["m"]
