@@ -1,10 +1,12 @@
 """Sparse direct solvers behind one factorisation interface (docs/design.md section 9).
 
 A :class:`Factorization` factorises a sparse symmetric positive-definite matrix once and solves
-it for many right-hand sides. Two implementations:
+it for many right-hand sides. Three implementations:
 
 - ``superlu``: scipy's SuperLU with the symmetric ordering measured best here (MMD on
   ``A^T + A``, no pivoting, symmetric mode). Always available; the 2D components use it.
+- ``superlu-general``: SuperLU with partial pivoting for a non-symmetric matrix (the heat
+  operator of a body whose material flows through its mesh, :mod:`components.thermal.advection`).
 - ``pardiso``: MKL PARDISO (the ``mkl_rt`` library that the ``pypardiso`` wheel loads), real
   symmetric positive definite (``mtype = 2``) on the upper triangle, METIS ordering, no iterative
   refinement, parallel factorisation and solve. In 3D it factorises 10-20x faster than SuperLU
@@ -62,6 +64,19 @@ class SuperLUFactorization:
         for j in range(0, b.shape[1], self.block):
             out[:, j:j + self.block] = self._factor.solve(np.asfortranarray(b[:, j:j + self.block]))
         return out
+
+
+class GeneralLUFactorization(SuperLUFactorization):
+    """SuperLU for a non-symmetric matrix (an advection operator, which neither the symmetric
+    mode without pivoting nor PARDISO's SPD upper triangle holds): COLAMD ordering with partial
+    pivoting, in either dimension."""
+
+    method = "superlu-general"
+
+    def __init__(self, A: sp.spmatrix):
+        A = sp.csc_matrix(A)
+        self.shape = A.shape
+        self._factor = splu(A, permc_spec="COLAMD")
 
 
 class SolverUnavailable(RuntimeError):

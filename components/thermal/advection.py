@@ -191,7 +191,7 @@ class Advection:
         basis = scalar_basis(mesh)
         dim = mesh.p.shape[0]
         nodal = flow.velocity(mesh.p)
-        w = [basis.interpolate(nodal[i]).value for i in range(dim)]  # (elements, points)
+        w = [np.asarray(basis.interpolate(nodal[i])) for i in range(dim)]  # (elements, points)
         rho_c = element_field(basis, materials, lambda m: m.rho * m.c)
         kappa = element_field(basis, materials, lambda m: m.diffusivity)
         speed = np.sqrt(sum(c * c for c in w))
@@ -216,7 +216,7 @@ class Advection:
         fb = FacetBasis(mesh, scalar_element(mesh), facets=facets)
         rho_c_facets = element_field(fb, [materials[e] for e in mesh.f2t[0, facets]],
                                      lambda m: m.rho * m.c)
-        wn = sum(fb.interpolate(nodal[i]).value * fb.normals[i] for i in range(dim))
+        wn = sum(np.asarray(fb.interpolate(nodal[i])) * fb.normals[i] for i in range(dim))
         self.B = BilinearForm(lambda u, v, wf: wf.rc * wf.inflow * u * v).assemble(
             fb, rc=rho_c_facets, inflow=np.maximum(-wn, 0.0))
         self.mirror = mirror

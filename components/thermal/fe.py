@@ -64,6 +64,7 @@ from .heat_boundary import BOUNDARY_KEYS, HeatBoundary, boundary_of
 from ..discretisation.fe import (Factorization, boundary_weights, contact_nodes, element_field, element_materials,
                  scalar_basis)
 from ..discretisation.interface import ContactGrid, InterfaceMap, cells_of
+from ..discretisation.solvers import GeneralLUFactorization
 from ..keys import Key
 from ..bodies.kinematics import kinematics_from_scenario
 from ..bodies.materials import Material
@@ -146,7 +147,8 @@ class HeatBody:
     and the convection faces, held faces fixed.
 
     materials: one Material per element. solver: ``A -> factorisation``
-    (:mod:`components.discretisation.solvers`; default: that of the mesh's space, :mod:`components.discretisation.space`).
+    (:mod:`components.discretisation.solvers`; default: that of the mesh's space, :mod:`components.discretisation.space`;
+    a flowing body always takes the pivoting SuperLU: its operator is not symmetric).
     conditions: the body's convection and held faces (:class:`HeatBoundary`; None: insulated).
     flow: the rigid flow of the body's material through the mesh (a rotating body in the
     contact's frame, :mod:`components.thermal.advection`; None: at rest), which adds the
@@ -158,7 +160,8 @@ class HeatBody:
                  flow: MaterialFlow | None = None):
         self.mesh = mesh
         self.materials = materials
-        self.solver = space_of(mesh).solver if solver is None else solver
+        self.solver = (GeneralLUFactorization if flow is not None  # advection: not symmetric
+                       else space_of(mesh).solver if solver is None else solver)
         self.conditions = HeatBoundary() if conditions is None else conditions
         self.flow = flow
         self.mirror = (None if flow is None else np.arange(mesh.p.shape[1])
