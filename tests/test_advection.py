@@ -19,6 +19,7 @@ from components.bodies.materials import Material
 from components.discretisation.fe import scalar_element
 from components.thermal.advection import MaterialFlow, streamline_factor
 from components.thermal.fe import HeatBody
+from tests.test_heat_bc import account_residual, step_accounts, thermal_component
 
 #: a steel-like half-space (k W/(m K), rho kg/m^3, c J/(kg K)); kappa = 1.28e-5 m^2/s
 STEEL = Material("steel", E=200e9, nu=0.3, alpha=12e-6, k=50.0, rho=7800.0, c=500.0)
@@ -187,29 +188,19 @@ def test_ring_step_account_closes_with_advection_and_the_returned_inflow():
     here the segment's top convecting too) under a steady frictional flux: every BDF2 step, a
     retried one included, balances ``dt Q + in = stored + lost + out`` to 1.3e-11 of its
     frictional heat (measured; asserted 6e-11) while the heat advected out grows from 0.42 to
-    1.8 of it as the ring warms (asserted > 0.14). The inflow node at the upstream end of the ring's
-    surface (x = -L/2) returns after ``(2 pi - 2 asin(L / 2R)) R / v`` (to 1e-12) cooled by ``exp(-h t / (rho c d))``. Planted once: the inflow's ``B T_in`` left out
-    of the step's load made the residuals 1.0 to 172 (caught); leaving the advected-out heat out
+    1.8 of it as the ring warms (asserted > 0.14). The inflow node at the upstream end of the
+    ring's surface (x = -L/2) returns after ``(2 pi - 2 asin(L / 2R)) R / v`` (to 1e-12) cooled
+    by ``exp(-h t / (rho c d))``. Planted once: the inflow's ``B T_in`` left out of the step's
+    load made the residuals 1.0 to 172 (caught); leaving the advected-out heat out
     of the account would make them the shares above, 0.42 or more."""
-    from tests.test_heat_bc import thermal_component
-
     th = thermal_component(RING, ["mesh.level=0", "thermal.slider.convection.top=1e3"])
     ring = th.slider.advection
     n = th.slider_x.size
     th.set_inputs({"p": np.full(n, 100e6) * (np.abs(th.slider_x) < 0.3e-3), "mu": np.full(n, 0.3),
                    "v": np.full(n, 0.2), "X": np.zeros(1)})
-    residuals, shares = [], []
-    for i in range(5):
-        if i == 3:  # a retried window: the same step again from a rolled-back state
-            token = th.save_state()
-            th.do_step(th.t, 0.05)
-            th.restore_state(token)
-        generated = 0.05 * th.contact_loads()[2]
-        th.do_step(th.t, 0.05)
-        b = th.heat_balance()
-        residuals.append(abs(generated + b["advected_in"] - b["advected_out"] - b["stored_slider"]
-                             - b["stored_base"] - b["lost"]) / generated)
-        shares.append(b["advected_out"] / generated)
+    accounts = step_accounts(th, 0.05, 5)
+    residuals = [account_residual(generated, b) for generated, b in accounts]
+    shares = [b["advected_out"] / generated for generated, b in accounts]
     assert max(residuals) < ROUND_OFF, residuals
     assert min(shares) > 0.14, shares  # the flow carries a real share
     p = th.slider.mesh.p

@@ -60,6 +60,27 @@ def thermal_component(path: str, overrides: list[str]) -> ThermalComponent:
     return ThermalComponent.from_scenario(ctx)
 
 
+def step_accounts(th: ThermalComponent, dt: float, steps: int) -> list[tuple[float, dict]]:
+    """(frictional heat, :meth:`heat_balance`) of each of ``steps`` steps of ``dt`` (s) of
+    ``th`` under its inputs, the fourth retried once from a rolled-back state (J/m; 3D: J)."""
+    accounts = []
+    for i in range(steps):
+        if i == 3:  # a retried window: the same step again from a rolled-back state
+            token = th.save_state()
+            th.do_step(th.t, dt)
+            th.restore_state(token)
+        generated = dt * th.contact_loads()[2]
+        th.do_step(th.t, dt)
+        accounts.append((generated, th.heat_balance()))
+    return accounts
+
+
+def account_residual(generated: float, b: dict) -> float:
+    """``|dt Q + mesh + advected_in - advected_out - stored - lost| / (dt Q)`` of one step."""
+    return abs(generated + b["mesh"] + b["advected_in"] - b["advected_out"] - b["stored_slider"]
+               - b["stored_base"] - b["lost"]) / generated
+
+
 @pytest.mark.parametrize("path", ["scenarios/reference.toml", "scenarios/reference_3d.toml"])
 def test_slab_with_a_held_and_a_convective_face_reaches_its_linear_steady_state(path):
     """Held at x = -L/2, convection at x = +L/2: T falls linearly with q = h (T_s - T_amb) =
@@ -145,18 +166,9 @@ def test_3d_step_heat_account_closes_with_friction_convection_and_a_held_face():
     n = th.slider_x.size
     th.set_inputs({"p": np.full(n, 50e6), "mu": np.full(n, 0.3), "v": np.full(n, 0.02),
                    "X": np.array([1e-3])})
-    residuals, losses = [], []
-    for i in range(4):
-        if i == 3:  # a retried window: the same step again from a rolled-back state
-            token = th.save_state()
-            th.do_step(th.t, 0.02)
-            th.restore_state(token)
-        generated = 0.02 * th.contact_loads()[2]
-        th.do_step(th.t, 0.02)
-        b = th.heat_balance()
-        residuals.append(abs(generated + b["mesh"] - b["stored_slider"] - b["stored_base"]
-                             - b["lost"]) / generated)
-        losses.append(b["lost"] / generated)
+    accounts = step_accounts(th, 0.02, 4)
+    residuals = [account_residual(generated, b) for generated, b in accounts]
+    losses = [b["lost"] / generated for generated, b in accounts]
     assert max(residuals) < ROUND_OFF, residuals
     assert min(losses) > 0.03, losses  # the faces take a real share (measured 0.086 to 0.40)
 

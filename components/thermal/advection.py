@@ -1,6 +1,6 @@
 """Heat that travels with a rotating body: its material's flow through its mesh in the contact's
 frame, the streamline-stabilised advection operator, and the temperature its surface returns with
-(docs/design.md section 6c; docs/tribometers.md).
+(docs/design.md section 3b, "Heat that leaves and travels"; docs/tribometers.md).
 
 In continuous sliding (``loading.motion = "continuous"``) the rotating body (``loading.
 rotating_body``) is meshed as a short segment of its track that stays at the contact; its
@@ -63,7 +63,7 @@ INFLOWS = ("returned", "held")
 ADVECTION_KEYS = (
     Key("thermal.advection.enabled", bool, True, "",
         "fe, loading.motion = 'continuous': advect the rotating body's heat through its mesh "
-        "(a ring rotates about its axis, a disc translates; docs/design.md section 6c); false: "
+        "(a ring rotates about its axis, a disc translates; docs/design.md section 3b); false: "
         "its surface is heated as if it never left the contact"),
     Key("thermal.advection.inflow", str, INFLOWS[0], "",
         "fe, continuous: temperature of the rotating body's material entering its mesh: "

@@ -30,6 +30,10 @@ the field along that motion: it solves the non-conservative ALE form
 until the next ``move_mesh``. Whether the next step carries is part of the rolled-back state, so
 a retried window carries again.
 
+Material flow: the rotating body of a continuous motion carries its heat with its material
+through its mesh (``flows``; the stabilised ``rho c (w . grad T)`` and the weak inflow of
+:mod:`components.thermal.advection`), and its step account adds the heat advected in and out.
+
 Heat account (:meth:`ThermalComponent.heat_balance`): each step's change of stored heat in the
 scheme's own discrete form, ``1^T M (c0 (T_{n+1} - T0) + c1 (T_n - T0) + c2 (T_{n-1} - T0))``
 with the weights of :func:`time_weights` (implicit Euler ``(1, -1, 0)``; variable-step BDF2
