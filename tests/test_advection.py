@@ -118,7 +118,8 @@ def test_moving_band_source_matches_jaeger_and_converges(peclet):
     Planted once: the advection matrix dropped (diffusion only, the inflow term kept) made the
     level-1 peak 3.1x, 5.2x and 19x Jaeger's at Pe 1, 10, 100: caught at every Pe. Without the
     stabilisation the level-1 errors stay below 0.5 % (the layer is crosswind-resolved), so the
-    stabilisation is guarded by :func:`test_streamline_stabilisation_keeps_an_outflow_layer_exact`."""
+    stabilisation is guarded by
+    :func:`test_streamline_stabilisation_keeps_an_outflow_layer_exact`."""
     exact = band_peak_and_mean(peclet)
     errors = [[abs(fe / ref - 1.0) for fe, ref in zip(steady_band(peclet, level), exact)]
               for level in (0, 1)]
@@ -225,7 +226,9 @@ def ring_runs(tmp_path_factory):
     runs = {}
     for enabled in (True, False):
         out = tmp_path_factory.mktemp(f"ring_{enabled}")
-        sc = load_scenario(RING, [*SHORT_RING, f"thermal.advection.enabled={str(enabled).lower()}"])
+        off = [] if enabled else ["thermal.advection.enabled=false",
+                                  "thermal.advection.track_convection=0.0"]
+        sc = load_scenario(RING, [*SHORT_RING, *off])
         summary = run_scenario(sc, out)
         with h5py.File(out / "results.h5") as f:
             x, T = f["interface/slider/x"][:], f["interface/slider/T"][-1]
@@ -253,3 +256,29 @@ def test_block_on_ring_with_heat_cools_along_the_track_and_its_audit_holds(ring_
     still = ring_runs[False]
     assert still[0]["heat_audit_rel_error"] < ROUND_OFF and still[3] == 0.0
     assert still[2].max() - T.max() > 7.9, (still[2].max(), T.max())
+
+
+@pytest.mark.parametrize("overrides, words", [
+    (["loading.track_length=0.1"], "is 2 pi x 0.0159155 m but geometry.cylinder_radius = 0.02 m"),
+    (["physics.thermal=false"], "thermal.advection.track_convection = 50.0 set, but no material "
+                                "flows"),
+    (["thermal.advection.enabled=false", "thermal.advection.inflow=\"held\""],
+     "thermal.advection.inflow = \"held\", thermal.advection.track_convection = 50.0 set"),
+])
+def test_advection_keys_that_cannot_apply_are_refused_naming_file_key_and_value(overrides, words):
+    """A ring whose track is not 2 pi R, and inflow keys where no material flows, are refused
+    before the run, naming the scenario file, the keys and their values."""
+    from cosim.scenario import ScenarioError, load_scenario
+
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(RING, overrides)
+    assert "block_on_ring_heat.toml" in str(err.value) and words in str(err.value), str(err.value)
+
+
+def test_a_returned_inflow_needs_a_mesh_symmetric_about_x0():
+    """The returned inflow takes the outflow at the mirror node; a mesh without mirror nodes is
+    refused with the node named."""
+    mesh = MeshQuad1.init_tensor(np.array([-1e-3, 0.0, 2e-3]), np.array([-1e-3, 0.0])
+                                 ).with_boundaries({"contact": lambda p: np.abs(p[1]) < 1e-12})
+    with pytest.raises(ValueError, match=r"about x = 0: the node at \[-0.001, -0.001\] m"):
+        HeatBody(mesh, [STEEL] * mesh.t.shape[1], flow=MaterialFlow(speed=1.0, track=1.0))

@@ -52,6 +52,7 @@ advection matrix and ``B`` the inflow's boundary mass; then ``stored = dt Q - lo
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from typing import Any, Mapping
 
@@ -256,11 +257,21 @@ def flow_of(get: Mapping[str, Any] | Any, body: str, mesh) -> MaterialFlow | Non
 
 
 def advection_checks(v: Mapping[str, Any]) -> list[str]:
-    """Messages (empty if all hold) naming key and value: a rotating cylinder slider whose
+    """Messages (empty if all hold) naming key and value: the inflow keys set where no material
+    flows (they would be ignored), and a rotating cylinder slider whose
     ``geometry.cylinder_radius`` is not the track's radius ``loading.track_length / (2 pi)``
     (its flow rotates about one axis) where the advection applies."""
     applies = (v["loading.motion"] == "continuous" and v["physics.thermal"]
                and v["components.thermal"] == "fe" and v["thermal.advection.enabled"])
+    chosen = [f"{key} = {json.dumps(v[key])}" for key, default in (
+        ("thermal.advection.inflow", INFLOWS[0]), ("thermal.advection.track_convection", 0.0))
+        if v[key] != default]
+    if chosen and not applies:
+        return [f"{', '.join(chosen)} set, but no material flows: the rotating body's heat is "
+                "advected only with loading.motion = \"continuous\", physics.thermal = true, "
+                "components.thermal = \"fe\" and thermal.advection.enabled = true (got "
+                f"{v['loading.motion']!r}, {str(v['physics.thermal']).lower()}, "
+                f"{v['components.thermal']!r}, {str(v['thermal.advection.enabled']).lower()})"]
     if (applies and v["loading.rotating_body"] == "slider" and v["geometry.slider_shape"] ==
             "cylinder"):
         radius = v["loading.track_length"] / (2.0 * math.pi)

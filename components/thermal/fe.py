@@ -168,8 +168,9 @@ class HeatBody:
                        else space_of(mesh).solver if solver is None else solver)
         self.conditions = HeatBoundary() if conditions is None else conditions
         self.flow = flow
-        self.mirror = (None if flow is None else np.arange(mesh.p.shape[1])
-                       if flow.inflow == "held" else mirror_nodes(mesh.p, np.arange(mesh.p.shape[1])))
+        every = np.arange(mesh.p.shape[1])
+        self.mirror = (None if flow is None else every if flow.inflow == "held"
+                       else mirror_nodes(mesh.p, every))
         self.nodes = contact_nodes(mesh, boundary)
         self.boundary = boundary
         self._cache: OrderedDict[tuple[float, float], Factorization] = OrderedDict()
