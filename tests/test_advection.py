@@ -282,3 +282,27 @@ def test_a_returned_inflow_needs_a_mesh_symmetric_about_x0():
                                  ).with_boundaries({"contact": lambda p: np.abs(p[1]) < 1e-12})
     with pytest.raises(ValueError, match=r"about x = 0: the node at \[-0.001, -0.001\] m"):
         HeatBody(mesh, [STEEL] * mesh.t.shape[1], flow=MaterialFlow(speed=1.0, track=1.0))
+
+
+def test_a_rotating_base_carries_its_heat_downstream_and_its_audit_holds(tmp_path):
+    """Pin-on-disc in 2D: the reference pair sliding continuously at 0.1 m/s on a rotating base
+    (a 0.3 m track, level 0, 1.5 s of sliding), the base's material translating at -v under the
+    slider: the heat audit closes to 8.4e-14 (measured; asserted 3e-13) with 1.2 kJ/m advected
+    out per window, and the base's surface is hottest downstream of the slider's centre (x =
+    -3 mm, asserted < 0; the returned heat comes in at 362 K at x = +20 mm). Planted once: the
+    disc's speed sign reversed put the peak at x > 0 (caught)."""
+    import h5py
+
+    from cosim.run import run_scenario
+    from cosim.scenario import load_scenario
+
+    sc = load_scenario("scenarios/reference.toml", [
+        "mesh.level=0", "loading.motion=continuous", "loading.slip_speed=0.1",
+        "loading.track_length=0.3", "loading.t_end=3.0", *SHORT_RING[2:]])
+    summary = run_scenario(sc, tmp_path)
+    with h5py.File(tmp_path / "results.h5") as f:
+        x, T = f["interface/base/x"][:], f["interface/base/T"][-1]
+        out = f["global/heat_step_advected_out"][-1]
+    assert summary["status"] == "ok" and out > 0
+    assert summary["heat_audit_rel_error"] < 3e-13, summary["heat_audit_rel_error"]
+    assert x[np.argmax(T)] < 0, x[np.argmax(T)]
