@@ -130,11 +130,11 @@ class ThermalRole(Component, Protocol):
         """The heat account of the last step (J/m in 2D), in the time scheme's own discrete
         form: ``stored_slider``, ``stored_base`` (change of the heat stored in each body over the
         step), ``lost`` (heat that left through the bodies' boundaries), ``mesh`` (heat the
-        ALE mesh-velocity term brought in), ``advected_in`` and ``advected_out`` (heat a rotating
-        body's material flow carried in and out). With the step's frictional heat ``dt
-        heat_friction`` they balance, ``dt heat_friction + mesh + advected_in = stored_slider +
-        stored_base + lost + advected_out``, to
-        round-off when the component is right (the run's heat audit, cosim/post/audits.py)."""
+        ALE mesh-velocity term brought in), and, optionally (0 where absent), ``advected_in`` and
+        ``advected_out`` (heat a rotating body's material flow carried in and out). With the
+        step's frictional heat ``dt heat_friction`` they balance, ``dt heat_friction + mesh +
+        advected_in = stored_slider + stored_base + lost + advected_out``, to round-off when the
+        component is right (the run's heat audit, cosim/post/audits.py)."""
 
 
 @runtime_checkable

@@ -388,8 +388,8 @@ class Recorder:
         return {"stored_heat_slider": stored_s, "stored_heat_base": stored_b,
                 "heat_step_stored": b["stored_slider"] + b["stored_base"],
                 "heat_step_lost": b["lost"], "heat_step_mesh": b["mesh"],
-                "heat_step_advected_in": b["advected_in"],
-                "heat_step_advected_out": b["advected_out"]}
+                "heat_step_advected_in": b.get("advected_in", 0.0),  # none: no flowing body
+                "heat_step_advected_out": b.get("advected_out", 0.0)}
 
     def state_fields(self) -> dict[str, np.ndarray]:
         """The nodal fields of the scene's last accepted state, as a snapshot stores them:

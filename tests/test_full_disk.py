@@ -1,6 +1,6 @@
 """Full disks and planted symbolic links in a run folder (issue 21: a full disk, the symlink cases).
 
-A full disk is a tmpfs of 64 KiB, 400 KiB or 1.2 MiB mounted for the test (skipped where this
+A full disk is a tmpfs of 72 KiB, 400 KiB or 1.2 MiB mounted for the test (skipped where this
 process may not mount one). The run: the reference scene at level 0 up to 4 s (400 windows),
 figures on, a checkpoint after every window. For each size (the design's tolerance: none):
 ``tribosim run`` exits 1 with a one-line error naming results.h5 and "No space left on device",
@@ -8,8 +8,9 @@ no traceback; results.h5 is readable with as many rows as its ``windows`` attrib
 summary.json says ``failed`` with that error; ``tribosim report`` gives no traceback and keeps
 ``failed``; after the tmpfs grows to 64 MiB, ``--resume`` finishes the run with results bit
 for bit those of an uninterrupted run (:func:`tests.test_kill_injection.assert_identical`).
-Measured: 64 KiB stops at 0 windows (the first window's file, 238 kB, does not fit): there is
-no checkpoint, ``--resume`` says so in one line and ``--overwrite`` runs it; 400 KiB stops at
+Measured: 72 KiB stops at 0 windows (the first window's file, 238 kB, does not fit; the file
+of no window, 59 kB, and summary.json do: 64 KiB no longer held both once results.h5 had the
+advected-heat series, and the error then named summary.json): there is no checkpoint, ``--resume`` says so in one line and ``--overwrite`` runs it; 400 KiB stops at
 1 window, 1.2 MiB at 151, both with a checkpoint.
 """
 
@@ -67,7 +68,7 @@ def reference(tmp_path_factory) -> Path:
     return out
 
 
-@pytest.mark.parametrize("size, held", [("64k", 0), ("400k", 1), ("1200k", 151)])
+@pytest.mark.parametrize("size, held", [("72k", 0), ("400k", 1), ("1200k", 151)])
 def test_a_full_disk_stops_cleanly_reports_and_resumes_once_space_is_freed(disk, reference,
                                                                            size, held):
     out = disk(size) / "run"

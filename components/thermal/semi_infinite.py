@@ -237,8 +237,7 @@ class SemiInfiniteThermal(NativeComponent):
         (a half-space keeps what it receives, so this is the step's nodal heat, by construction),
         nothing lost, no mesh term (the closed form has no mesh operator)."""
         stored_s, stored_b = (float(x) for x in self._state["balance"])
-        return {"stored_slider": stored_s, "stored_base": stored_b, "lost": 0.0, "mesh": 0.0,
-                "advected_in": 0.0, "advected_out": 0.0}
+        return {"stored_slider": stored_s, "stored_base": stored_b, "lost": 0.0, "mesh": 0.0}
 
     def move_mesh(self, body: str, coords: np.ndarray, displacement: np.ndarray | None = None) -> None:
         """ALE hook of ThermalComponent, here a validating no-op: the half-space solution has no
