@@ -202,7 +202,6 @@ class Advection:
             h = np.where(spread > 0, 2.0 * speed / spread, 0.0)  # streamline length (m)
             tau = np.where(speed > 0, h / (2.0 * speed)
                            * streamline_factor(speed * h / (2.0 * kappa)), 0.0)  # s
-        self.peclet = float(np.max(speed * h / (2.0 * kappa)))  # largest element Peclet number
         fields = {f"w{i}": w[i] for i in range(dim)}
 
         def along(f, wf):  # w . grad f at the quadrature points
