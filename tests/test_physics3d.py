@@ -223,3 +223,22 @@ def test_3d_penalty_uses_the_element_length_along_x():
     assert comp.element_length == pytest.approx(1e-3)
     assert comp.penalty == pytest.approx(50 * effective_modulus(AL6061_T6, C18100) / 1e-3)
     assert {p.unit for p in comp.outputs if "force" in p.name} == {"N"}
+
+
+def test_the_ale_step_of_a_3d_body_is_factorised_as_the_non_symmetric_matrix_it_is():
+    """The carried step ``c0 M + dt K - C`` of a moved 3D mesh is not symmetric; its
+    factorisation (PARDISO mtype 11) solves it to 1e-10 of spsolve (measured 4.5e-16). Planted:
+    the SPD factorisation of the symmetric operators for it (the code before) -> 4.9e-3 off."""
+    from scipy.sparse.linalg import spsolve
+
+    mesh = MeshHex1.init_tensor(*(np.linspace(0.0, 1e-3, 5),) * 3).with_boundaries(
+        {"contact": lambda x: np.abs(x[1] - 1e-3) < 1e-12})
+    body = HeatBody(mesh, [C18100] * mesh.t.shape[1])
+    d = np.zeros_like(mesh.p)
+    d[1] = 0.05e-3 * np.sin(4e3 * mesh.p[0]) * mesh.p[1] / 1e-3  # a wavy y motion, 5 % of h
+    body.assemble(mesh.p + d, d)
+    A, _, factor = body.operator(1.0, 1e-3, carry=True)
+    b = np.random.default_rng(1).standard_normal(A.shape[0])
+    exact = spsolve(A.tocsc(), b)
+    assert abs(A - A.T).max() > 1e-6 * abs(A).max()  # the case: not symmetric
+    assert np.max(np.abs(factor.solve(b) - exact)) <= 1e-10 * np.max(np.abs(exact))

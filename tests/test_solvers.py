@@ -77,3 +77,22 @@ def test_bad_input_is_refused():
     F = solvers.solver("pardiso")(sp.eye(3, format="csr"))
     with pytest.raises(ValueError, match="rows"):
         F.solve(np.ones(4))
+
+
+def test_pardiso_general_solves_a_non_symmetric_matrix():
+    """mtype 11 reads the whole matrix: an elasticity matrix with a skew part (as an ALE step's
+    ``- C`` adds) is solved to 1e-12 of the dense solve (measured 1.5e-15, SuperLU with pivoting
+    9e-16); the SPD factorisation, which reads the upper triangle only (the fault this guards
+    against), is 0.31 off."""
+    A = hex_elasticity(3)
+    rng = np.random.default_rng(0)
+    S = sp.random(A.shape[0], A.shape[0], density=0.02, random_state=rng, format="csr")
+    N = (A + 0.01 * A.diagonal().max() * (S - S.T)).tocsr()
+    b = rng.standard_normal(A.shape[0])
+    exact = np.linalg.solve(N.toarray(), b)
+    for method, factor in (("pardiso", solvers.general_solver("pardiso")),
+                           ("superlu", solvers.general_solver("superlu"))):
+        got = factor(N).solve(b)
+        assert np.max(np.abs(got - exact)) <= 1e-12 * np.max(np.abs(exact)), method
+    spd = solvers.solver("pardiso")(N).solve(b)
+    assert np.max(np.abs(spd - exact)) > 0.1 * np.max(np.abs(exact))

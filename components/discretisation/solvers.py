@@ -1,14 +1,15 @@
 """Sparse direct solvers behind one factorisation interface (docs/design.md section 9).
 
 A :class:`Factorization` factorises a sparse symmetric positive-definite matrix once and solves
-it for many right-hand sides. Three implementations:
+it for many right-hand sides (a non-symmetric one with :func:`general_solver`). The kinds:
 
 - ``superlu``: scipy's SuperLU with the symmetric ordering measured best here (MMD on
   ``A^T + A``, no pivoting, symmetric mode). Always available; the 2D components use it.
 - ``superlu-general``: SuperLU with partial pivoting for a non-symmetric matrix (the heat
   operator of a body whose material flows through its mesh, :mod:`components.thermal.advection`).
 - ``pardiso``: MKL PARDISO (the ``mkl_rt`` library that the ``pypardiso`` wheel loads), real
-  symmetric positive definite (``mtype = 2``) on the upper triangle, METIS ordering, no iterative
+  symmetric positive definite (``mtype = 2``) on the upper triangle (``pardiso-general``: real
+  non-symmetric, ``mtype = 11``, for :func:`general_solver`), METIS ordering, no iterative
   refinement, parallel factorisation and solve. In 3D it factorises 10-20x faster than SuperLU
   in a fifth of the memory (docs/design.md section 9).
 
@@ -140,24 +141,26 @@ class PardisoFactorization:
 
     method = "pardiso"
     MTYPE = 2
+    IPARM = ((0, 1), (1, 2), (7, 0), (23, 1), (24, 2), (34, 1))
 
     def __init__(self, A: sp.spmatrix):
         self._fn = _mkl_pardiso()
-        U = sp.triu(sp.csr_matrix(A, dtype=float), format="csr")
+        A = sp.csr_matrix(A, dtype=float)
+        U = sp.triu(A, format="csr") if self.MTYPE == 2 else A
         U.sort_indices()
         n = U.shape[0]
         if U.shape[0] != U.shape[1]:
             raise ValueError(f"PARDISO needs a square matrix, got {U.shape}")
-        if np.any(np.diff(U.indptr) == 0) or np.any(U.diagonal() <= 0):
-            raise ValueError("PARDISO (SPD): the matrix has an empty row or a non-positive "
-                             "diagonal entry")
+        if np.any(np.diff(U.indptr) == 0) or (self.MTYPE == 2 and np.any(U.diagonal() <= 0)):
+            raise ValueError(f"PARDISO (mtype {self.MTYPE}): the matrix has an empty row or a "
+                             "non-positive diagonal entry")
         self.shape = (n, n)
         self._data = np.ascontiguousarray(U.data)
         self._ia = U.indptr.astype(np.int32)
         self._ja = U.indices.astype(np.int32)
         self._pt = np.zeros(64, dtype=np.int64)
         self._iparm = np.zeros(64, dtype=np.int32)
-        for i, v in ((0, 1), (1, 2), (7, 0), (23, 1), (24, 2), (34, 1)):
+        for i, v in self.IPARM:
             self._iparm[i] = v
         self._perm = np.zeros(n, dtype=np.int32)
         self._call(12, np.zeros((n, 1), order="F"))
@@ -196,6 +199,17 @@ class PardisoFactorization:
             self._pt[:] = 0
 
 
+class PardisoGeneralFactorization(PardisoFactorization):
+    """MKL PARDISO for a real non-symmetric matrix (``mtype = 11``, the whole matrix; the ALE
+    step's ``c0 M + dt K - C`` of a moving mesh), with MKL's settings for it besides those
+    above: iparm [9] = 13 pivots perturbed by 1e-13, [10] = 1 scaling, [12] = 1 weighted
+    matching."""
+
+    method = "pardiso-general"
+    MTYPE = 11
+    IPARM = PardisoFactorization.IPARM + ((9, 13), (10, 1), (12, 1))
+
+
 def resolve(method: str) -> str:
     """The solver ``method`` stands for here: ``auto`` -> ``pardiso`` where MKL loads, else
     ``superlu``; an explicit ``pardiso`` without MKL raises :class:`SolverUnavailable`."""
@@ -212,3 +226,9 @@ def solver(method: str):
     """A one-argument factory ``A -> Factorization`` for ``method`` (resolved once, now)."""
     name = resolve(method)
     return PardisoFactorization if name == "pardiso" else SuperLUFactorization
+
+
+def general_solver(method: str):
+    """The factory of :func:`solver` for a non-symmetric matrix: PARDISO's ``mtype = 11`` where
+    ``method`` resolves to PARDISO, else SuperLU with partial pivoting."""
+    return PardisoGeneralFactorization if resolve(method) == "pardiso" else GeneralLUFactorization

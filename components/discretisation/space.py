@@ -26,7 +26,7 @@ import numpy as np
 from . import hex8
 from .fe import Factorization, element_field, projected_weights, scalar_element
 from ..keys import Key
-from .solvers import METHODS, solver
+from .solvers import METHODS, general_solver, solver
 
 SIDE_FACES = ("free", "plane-strain")
 SOLVER_KEY = Key("solver.sparse", str, "auto", "",
@@ -138,6 +138,10 @@ class Plane:
         """``A -> factorisation`` of the space's operators (SuperLU)."""
         return Factorization
 
+    #: ``A -> factorisation`` of a non-symmetric operator: the same SuperLU, which factors the
+    #: whole matrix (no row pivoting: the ALE step's operator is diagonally dominant)
+    general_solver = solver
+
     @staticmethod
     def total_unit(unit: str) -> str:
         """The unit of a total over the body: the plane's (N/m, W/m, J/m, m^2) are per depth."""
@@ -215,6 +219,12 @@ class Solid:
     def solver(self):
         """``A -> factorisation`` of the space's operators (by ``solver_method``)."""
         return solver(self.solver_method)
+
+    @property
+    def general_solver(self):
+        """``A -> factorisation`` of a non-symmetric operator (PARDISO ``mtype = 11``, which
+        reads the whole matrix; ``mtype = 2`` would read its upper triangle only)."""
+        return general_solver(self.solver_method)
 
     @staticmethod
     def total_unit(unit: str) -> str:

@@ -150,9 +150,10 @@ class HeatBody:
     """Linear conduction ``M dT/dt + (K + H - C) T = F`` on one body; F on the contact nodes
     and the convection faces, held faces fixed.
 
-    materials: one Material per element. solver: ``A -> factorisation``
-    (:mod:`components.discretisation.solvers`; default: that of the mesh's space, :mod:`components.discretisation.space`;
-    a flowing body always takes the pivoting SuperLU: its operator is not symmetric).
+    materials: one Material per element. solver, general_solver: ``A -> factorisation`` of the
+    symmetric operators and of the ALE step's non-symmetric one (:mod:`components.discretisation.solvers`;
+    default: those of the mesh's space, :mod:`components.discretisation.space`; a flowing body
+    always takes the pivoting SuperLU: its operator is not symmetric).
     conditions: the body's convection and held faces (:class:`HeatBoundary`; None: insulated).
     flow: the rigid flow of the body's material through the mesh (a rotating body in the
     contact's frame, :mod:`components.thermal.advection`; None: at rest), which adds the
@@ -161,11 +162,13 @@ class HeatBody:
 
     def __init__(self, mesh, materials: list[Material], boundary: str = "contact",
                  solver=None, conditions: HeatBoundary | None = None,
-                 flow: MaterialFlow | None = None):
+                 flow: MaterialFlow | None = None, general_solver=None):
         self.mesh = mesh
         self.materials = materials
         self.solver = (GeneralLUFactorization if flow is not None  # advection: not symmetric
                        else space_of(mesh).solver if solver is None else solver)
+        self.general_solver = (self.solver if flow is not None else space_of(mesh).general_solver
+                               if general_solver is None else general_solver)
         self.conditions = HeatBoundary() if conditions is None else conditions
         self.flow = flow
         every = np.arange(mesh.p.shape[1])
@@ -230,12 +233,13 @@ class HeatBody:
             if self.advection is not None:
                 A = A + dt * (self.advection.C + self.advection.B)
             A = sp.csr_matrix(A - self.C if carry else A)
+            factor = self.general_solver if carry else self.solver  # - C: not symmetric
             if self.held.size == 0:
-                self._cache[key] = A, None, self.solver(sp.csc_matrix(A))
+                self._cache[key] = A, None, factor(sp.csc_matrix(A))
             else:
                 rows = A[self.free]
                 self._cache[key] = (A, rows[:, self.held],
-                                    self.solver(sp.csc_matrix(rows[:, self.free])))
+                                    factor(sp.csc_matrix(rows[:, self.free])))
             while len(self._cache) > 4:
                 self._cache.popitem(last=False)
         self._cache.move_to_end(key)
@@ -426,7 +430,8 @@ class ThermalComponent(NativeComponent):
         """One body's conduction model with its boundary conditions, factorised by the space's
         solver."""
         return HeatBody(mesh, materials, solver=self.space.solver,
-                        conditions=self.conditions.get(body), flow=self.flows.get(body))
+                        conditions=self.conditions.get(body), flow=self.flows.get(body),
+                        general_solver=self.space.general_solver)
 
     def surface_materials(self, base_mesh, materials: list[Material]) -> list[Material]:
         """The material of the base contact facet on each cell of the base's contact grid
