@@ -20,7 +20,24 @@ against the cycle before the jump,
 contact weights, dh per wear region), estimates the relative error of the jump's extrapolated
 wear (twice it, for a linearly changing increment). The cycle mean keeps the estimate from
 seeing each contact-edge node that the wear brings into contact at some instant of the cycle
-(the pressure at one instant jumps by that node's share, about 1 % on McColl's case). A block with ``e`` above
+(the pressure at one instant jumps by that node's share, about 1 % on McColl's case). This
+``cycle_jump.estimate = "increment"`` is the one of reciprocating strokes (``"auto"``).
+
+Continuous sliding (``"auto"``: ``"wear"``): the contact stays in place and each contact-edge
+node the widening scar takes in changes ``dh`` by 3 to 7 % (block-on-ring, 80 um nodes),
+whatever ``dN``, so the relative change of ``dh`` is no measure of a jump's error there. The
+error the jump commits is in wear units: if ``dh`` changes linearly over the block, the
+extrapolated ``(dN - 1) dh_(k-1)`` is off by ``(dN - 1) |dh_k - dh_(k-1)| / 2``, and the
+estimate is that over the total wear ``|h|`` (both weighted by the contact weights, the largest
+over the wear fields). It is held to the tolerance together with the stability of the
+extrapolation: a stationary contact heals its own unevenness (a node worn too deep leaves the
+contact, its neighbours wear until they are level), and a jump much longer than that healing
+takes makes the increment see-saw from block to block (an extrapolated unevenness healed in the
+simulated cycle, then extrapolated reversed); on block-on-ring the scar then turned to a rough
+saw-tooth (40 % of its depth after 2,500 revolutions) while the wear estimate stayed at 4 %.
+So ``e = max(wear error, c tolerance / cycle_jump.stability_tolerance)`` with ``c`` the
+relative change of ``dh`` (above: without the pressure): a change of ``dh`` above the
+stability tolerance (0.25, over the 0.07 of the contact-edge nodes) rejects the jump. A block with ``e`` above
 ``cycle_jump.tolerance`` is rejected: the master rolls every component, the fields and the
 clock back to before the extrapolation (:meth:`cosim.master.Master.checkpoint`), the recorder
 forgets the windows since, and the block is redone shorter, ``dN <- dN max(0.2, 0.9 tol / e)``.
@@ -56,14 +73,15 @@ from components.keys import POSITIVE, Key
 from components.bodies.kinematics import kinematics_from_scenario
 
 THERMAL_DRIFT_LIMIT = 0.01  # change of the peak temperature per cycle / its rise above T0 (1)
+ESTIMATES = ("auto", "increment", "wear")  # cycle_jump.estimate
 
 CYCLE_JUMP_KEYS = (
     Key("cycle_jump.enabled", bool, False, "",
         "long-term wear by cycle jumping: simulate a cycle, extrapolate the wear of the next "
         "ones, repeat, up to loading.cycles (cosim/cycle_jump.py)"),
     Key("cycle_jump.tolerance", float, 0.05, "1",
-        "largest relative change, per jump, of the per-cycle wear increment and of the contact "
-        "pressure (the jump's error estimate); a longer jump is rejected and redone shorter",
+        "largest error estimate e of a jump (cycle_jump.estimate); a jump above it is "
+        "rejected and redone shorter",
         max=1.0, **POSITIVE),
     Key("cycle_jump.max_jump", int, 1000, "1", "longest block of cycles one jump covers",
         min=1, max=10**8),
@@ -74,10 +92,34 @@ CYCLE_JUMP_KEYS = (
         min=0, max=10**8),
     Key("cycle_jump.start_cycles", int, 2, "1",
         "cycles simulated one by one before the first jump", min=2, max=10**6),
+    Key("cycle_jump.estimate", str, ESTIMATES[0], "",
+        "the jump's error estimate e: 'increment' (the relative change of the per-cycle wear "
+        "increment and of the cycle-mean pressure over the block), 'wear' (the extrapolated "
+        "wear's error (dN - 1) |dh_k - dh_(k-1)| / 2 over the total wear |h|, with the "
+        "increment's relative change held to cycle_jump.stability_tolerance); 'auto': 'wear' "
+        "for loading.motion = 'continuous', else 'increment'", choices=ESTIMATES),
+    Key("cycle_jump.stability_tolerance", float, 0.25, "1",
+        "the 'wear' estimate: largest relative change of the per-cycle wear increment over a "
+        "jump (a jump longer than the contact takes to heal its wear makes the increment "
+        "see-saw from cycle to cycle)", max=10.0, **POSITIVE),
     Key("cycle_jump.output_cycles", list[float], [], "1",
         "cycle counts the blocks land on exactly (their profiles are in results.h5), each at most "
         "loading.cycles and listed once", max=1e9, **POSITIVE),
 )
+
+
+def conformal_wear(gap: np.ndarray, weights: np.ndarray, area: float) -> np.ndarray:
+    """The recession (m) that wears ``area`` (m^2 per depth, > 0) off a stationary body whose
+    counterface approaches rigidly: ``max(0, A - gap)`` with the approach A (m) that makes
+    ``weights @ recession = area`` (``gap``: m, >= 0, zero in contact; ``weights``: m)."""
+    if area <= 0:
+        return np.zeros_like(gap)
+    order = np.argsort(gap)
+    g, w = gap[order], weights[order]
+    W, S = np.cumsum(w), np.cumsum(w * g)
+    reached = W * np.append(g[1:], np.inf) - S  # the area worn at the next node's gap
+    j = int(np.searchsorted(reached, area))
+    return np.maximum(0.0, (area + S[j]) / W[j] - gap)
 
 
 def jump_checks(v: dict) -> list[str]:
@@ -129,14 +171,24 @@ class CycleJumps:
         self.tolerance, self.max_jump = g("cycle_jump.tolerance"), g("cycle_jump.max_jump")
         self.growth, self.fixed = g("cycle_jump.growth"), g("cycle_jump.fixed_jump")
         self.start_cycles = g("cycle_jump.start_cycles")
+        estimate = g("cycle_jump.estimate")
+        self.estimate = estimate if estimate != "auto" else (
+            "wear" if k.motion == "continuous" else "increment")
+        self.stability = g("cycle_jump.stability_tolerance")
+        self.block = 1  # the length (cycles) of the block being judged
         self.stops = sorted({int(n) for n in g("cycle_jump.output_cycles")} | {self.target})
         self.fields = [f for f in ("h_slider", "h_base_substrate", "h_base_glass")
                        if f in master.fields]
+        #: the stationary body's wear fields of continuous sliding, extrapolated conformally
+        rotating = g("loading.rotating_body")
+        self.conformal = [f for f in self.fields if self.estimate == "wear"
+                          and (f == "h_slider") == (rotating == "base")]
         self.weights = self._field_weights()
         self.slider_weights = scene.contact_weights("slider")
         self.cycles, self.simulated, self.rejected = 0, 0, 0
         self.lengths: list[int] = []
         self._p_integral = 0.0  # integral of the slider's p over the running cycle (Pa s)
+        self._last_window = None  # (wear fields at its start | None, at its end, its dt in s)
         self.thermal = bool(g("physics.thermal"))
         #: peak contact temperature (K) at the end of the last simulated cycle, and its change
         #: over that cycle (K); None before one (or without heat)
@@ -150,8 +202,14 @@ class CycleJumps:
         """Observer protocol: nothing to do at the start."""
 
     def window(self, master, record) -> None:
-        """Observer protocol: add the window's pressure to the running cycle's integral."""
+        """Observer protocol: add the window's pressure to the running cycle's integral; keep
+        the wear fields at the window's start and end, and its length (s), for :attr:`conformal`
+        jumps (the start None in a cycle's first window)."""
         self._p_integral = self._p_integral + record.dt * master.fields["p"]
+        if self.conformal:
+            end = {f: master.fields[f].copy() for f in self.fields}
+            self._last_window = (self._last_window[1] if self._last_window else None, end,
+                                 record.dt)
 
     def finish(self, master) -> None:
         """Observer protocol: nothing to do at the end."""
@@ -210,15 +268,16 @@ class CycleJumps:
                 before = {f: m.fields[f].copy() for f in self.fields}
                 peak_before = self._peak_temperature()
                 m.add_event_ticks([start + o for o in self.event_offsets])
-                self._p_integral = 0.0
+                self._p_integral, self._last_window = 0.0, None
                 start += self.cycle_ticks
                 m.advance_ticks(start)
                 self.simulated += 1
-                increment = {f: m.fields[f] - before[f] for f in self.fields}
+                increment = self._increment(before)
                 if self.thermal:
                     self.peak_temperature = self._peak_temperature()
                     self.peak_change = self.peak_temperature - peak_before
                 p_mean = self._p_integral / k.cycle
+                self.block = length
                 error = self.change(previous, increment, p_mean) if previous else math.inf
                 if pending is not None and not self.fixed and error > self.tolerance:
                     self.rejected += 1
@@ -325,25 +384,67 @@ class CycleJumps:
         m = self.master
         for f, d in increment.items():
             extra = (length - 1) * d
+            if f in self.conformal:
+                extra = conformal_wear(self._gap(f), self.weights[f], float(self.weights[f] @ extra))
             self.scene.offsets[f] = self.scene.offsets.get(f, 0.0) + extra
             m.fields[f] = m.fields[f] + extra
         m.fields_changed()
         self.cycles += length - 1
 
+    def _increment(self, before: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The simulated cycle's wear increment (m per cycle) from the fields ``before`` it; for
+        :attr:`conformal` jumps its last window's, per cycle (the contact stays in place, and
+        that window has neither the nodes the jump brought into contact, which slide only from
+        the next window on, nor the unevenness the cycle's first window heals)."""
+        fields = self.master.fields
+        if not self.conformal or self._last_window is None or self._last_window[0] is None:
+            return {f: fields[f] - before[f] for f in self.fields}
+        start, end, dt = self._last_window
+        return {f: (end[f] - start[f]) * (self.kinematics.cycle / dt) for f in self.fields}
+
+    def _gap(self, f: str) -> np.ndarray:
+        """The normal gap (m, >= 0) at the nodes of wear field ``f`` now: the structural one of
+        the slider's contact nodes, interpolated at the base's (continuous sliding: X = 0)."""
+        gap = np.maximum(self.master.fields["gap"], 0.0)
+        if f == "h_slider":
+            return gap
+        xs = self.scene.contact_x("slider")
+        order = np.argsort(xs)
+        xb = self.scene.contact_x("base")[self.scene.regions[f[len("h_base_"):]]]
+        return np.interp(xb, xs[order], gap[order])
+
     def change(self, previous, increment: dict[str, np.ndarray], p: np.ndarray) -> float:
-        """The error estimate ``e`` of a block (module docstring) from the last accepted cycle's
-        ``previous = (increment, p)`` and this cycle's (p: the cycle-mean slider pressure)."""
+        """The error estimate ``e`` (:attr:`estimate`; module docstring) of a block of
+        :attr:`block` cycles from the last accepted cycle's ``previous = (increment, p)`` and
+        this cycle's (p: the cycle-mean slider pressure)."""
         old_increment, old_p = previous
-        errors = []
-        for f, d in increment.items():
-            w = self.weights[f]
-            size = float(w @ np.abs(d))
-            if size > 0:
-                errors.append(float(w @ np.abs(d - old_increment[f])) / size)
+        changed = self.increment_change(old_increment, increment)
+        if self.estimate == "wear":
+            return max(self.wear_error(old_increment, increment),
+                       changed * self.tolerance / self.stability)
         w = self.slider_weights
         if float(w @ np.abs(p)) > 0:
-            errors.append(float(w @ np.abs(p - old_p)) / float(w @ np.abs(p)))
-        return max(errors, default=0.0)
+            return max(changed, float(w @ np.abs(p - old_p)) / float(w @ np.abs(p)))
+        return changed
+
+    def _norms(self, old: dict[str, np.ndarray], new: dict[str, np.ndarray]):
+        """Per wear field: the weighted L1 norms (m^2 per depth) of ``new - old``, of ``new`` and
+        of the field now."""
+        for f, d in new.items():
+            w = self.weights[f]
+            yield (float(w @ np.abs(d - old[f])), float(w @ np.abs(d)),
+                   float(w @ np.abs(self.master.fields[f])))
+
+    def increment_change(self, old: dict[str, np.ndarray], new: dict[str, np.ndarray]) -> float:
+        """The largest relative change ``|dh_k - dh_(k-1)| / |dh_k|`` over the wear fields (0
+        where none wore)."""
+        return max((c / size for c, size, _ in self._norms(old, new) if size > 0), default=0.0)
+
+    def wear_error(self, old: dict[str, np.ndarray], new: dict[str, np.ndarray]) -> float:
+        """``(dN - 1) |dh_k - dh_(k-1)| / (2 |h|)`` of the block of :attr:`block` cycles just
+        simulated: its extrapolated wear's error over the wear, the largest over the fields."""
+        return max((0.5 * (self.block - 1) * c / total
+                    for c, _, total in self._norms(old, new) if total > 0), default=0.0)
 
     def _record(self, length: int, error: float, rejected: int) -> None:
         sc, fl = self.scene, self.master.fields
