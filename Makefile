@@ -83,7 +83,8 @@ bench: fmus
 	$(BIN)/python benchmarks/bench_fmu.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_fe.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_run.py --out docs/benchmarks.md
-	$(BIN)/python benchmarks/bench_validation.py --out docs/benchmarks.md
+	$(BIN)/python benchmarks/bench_validation.py --case mccoll --out docs/benchmarks.md
+	$(BIN)/python benchmarks/bench_validation.py --case block_on_ring_long --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_acceleration.py --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_baseline.py --baseline $(BASELINE) --case 2d --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_baseline.py --baseline $(BASELINE) --case 3d --out docs/benchmarks.md

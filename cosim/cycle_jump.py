@@ -21,23 +21,30 @@ contact weights, dh per wear region), estimates the relative error of the jump's
 wear (twice it, for a linearly changing increment). The cycle mean keeps the estimate from
 seeing each contact-edge node that the wear brings into contact at some instant of the cycle
 (the pressure at one instant jumps by that node's share, about 1 % on McColl's case). This
-``cycle_jump.estimate = "increment"`` is the one of reciprocating strokes (``"auto"``).
+``cycle_jump.scheme = "increment"`` is the one of reciprocating strokes (``"auto"``).
 
-Continuous sliding (``"auto"``: ``"wear"``): the contact stays in place and each contact-edge
-node the widening scar takes in changes ``dh`` by 3 to 7 % (block-on-ring, 80 um nodes),
-whatever ``dN``, so the relative change of ``dh`` is no measure of a jump's error there. The
-error the jump commits is in wear units: if ``dh`` changes linearly over the block, the
-extrapolated ``(dN - 1) dh_(k-1)`` is off by ``(dN - 1) |dh_k - dh_(k-1)| / 2``, and the
-estimate is that over the total wear ``|h|`` (both weighted by the contact weights, the largest
-over the wear fields). It is held to the tolerance together with the stability of the
-extrapolation: a stationary contact heals its own unevenness (a node worn too deep leaves the
-contact, its neighbours wear until they are level), and a jump much longer than that healing
-takes makes the increment see-saw from block to block (an extrapolated unevenness healed in the
-simulated cycle, then extrapolated reversed); on block-on-ring the scar then turned to a rough
-saw-tooth (40 % of its depth after 2,500 revolutions) while the wear estimate stayed at 4 %.
-So ``e = max(wear error, c tolerance / cycle_jump.stability_tolerance)`` with ``c`` the
-relative change of ``dh`` (above: without the pressure): a change of ``dh`` above the
-stability tolerance (0.25, over the 0.07 of the contact-edge nodes) rejects the jump. A block with ``e`` above
+Continuous sliding (``"auto"``: ``"conformal"``; measured on
+``scenarios/tribometer/block_on_ring_long.toml``, docs/tribometers.md): the contact stays in
+place and heals its own unevenness (a node worn too deep leaves the contact, its neighbours
+wear until level), within a revolution at the node scale. Extrapolating the last cycle's
+``dh`` is then unstable past a few cycles: the healing the simulated cycle did is extrapolated
+too, and the increment see-saws from block to block (blocks of 2 to 8 revolutions at most;
+with a looser check the scar turned to a saw-tooth 40 % of its depth). So the stationary body's
+wear (the base of block-on-ring, the slider of pin-on-disc) is extrapolated *conformally*:
+its counterface, whose shape its own wear leaves unchanged (a uniform recession), approaches
+rigidly, and the body wears down to it, ``max(0, A - gap)`` (:func:`conformal_wear`; gap: the
+structural normal gap, interpolated at the base's nodes), with the approach ``A`` that wears
+the area ``(dN - 1)`` cycles of ``dh`` wear. ``dh`` is the rate of the simulated cycle's last
+window, per cycle (that window has neither the nodes the jump brought into contact, which
+slide only from the next window on, nor the unevenness the first window heals); the rotating
+body's uniform recession is extrapolated as it is. The relative change of ``dh`` steps by 3 to
+7 % whenever the widening scar takes in a contact-edge node, whatever ``dN``, so it is no
+measure of a jump's error here: ``e`` is the extrapolated wear's error in wear units, if
+``dh`` changes linearly over the block ``(dN - 1) |dh_k - dh_(k-1)| / 2``, over the total wear
+``|h|`` (weighted by the contact weights, the largest over the wear fields; it bounds the
+true error, measured 0.17 to 0.65 of it), and the change of ``dh`` itself is held to
+``cycle_jump.stability_tolerance`` (0.25): ``e = max(wear error, c tolerance /
+stability_tolerance)``, ``c`` the relative change of ``dh``. A block with ``e`` above
 ``cycle_jump.tolerance`` is rejected: the master rolls every component, the fields and the
 clock back to before the extrapolation (:meth:`cosim.master.Master.checkpoint`), the recorder
 forgets the windows since, and the block is redone shorter, ``dN <- dN max(0.2, 0.9 tol / e)``.
@@ -73,14 +80,14 @@ from components.keys import POSITIVE, Key
 from components.bodies.kinematics import kinematics_from_scenario
 
 THERMAL_DRIFT_LIMIT = 0.01  # change of the peak temperature per cycle / its rise above T0 (1)
-ESTIMATES = ("auto", "increment", "wear")  # cycle_jump.estimate
+SCHEMES = ("auto", "increment", "conformal")  # cycle_jump.scheme
 
 CYCLE_JUMP_KEYS = (
     Key("cycle_jump.enabled", bool, False, "",
         "long-term wear by cycle jumping: simulate a cycle, extrapolate the wear of the next "
         "ones, repeat, up to loading.cycles (cosim/cycle_jump.py)"),
     Key("cycle_jump.tolerance", float, 0.05, "1",
-        "largest error estimate e of a jump (cycle_jump.estimate); a jump above it is "
+        "largest error estimate e of a jump (cycle_jump.scheme); a jump above it is "
         "rejected and redone shorter",
         max=1.0, **POSITIVE),
     Key("cycle_jump.max_jump", int, 1000, "1", "longest block of cycles one jump covers",
@@ -92,16 +99,18 @@ CYCLE_JUMP_KEYS = (
         min=0, max=10**8),
     Key("cycle_jump.start_cycles", int, 2, "1",
         "cycles simulated one by one before the first jump", min=2, max=10**6),
-    Key("cycle_jump.estimate", str, ESTIMATES[0], "",
-        "the jump's error estimate e: 'increment' (the relative change of the per-cycle wear "
-        "increment and of the cycle-mean pressure over the block), 'wear' (the extrapolated "
-        "wear's error (dN - 1) |dh_k - dh_(k-1)| / 2 over the total wear |h|, with the "
-        "increment's relative change held to cycle_jump.stability_tolerance); 'auto': 'wear' "
-        "for loading.motion = 'continuous', else 'increment'", choices=ESTIMATES),
+    Key("cycle_jump.scheme", str, SCHEMES[0], "",
+        "what a jump extrapolates and its error estimate e: 'increment' (the last simulated "
+        "cycle's wear increment; e: its relative change and the cycle-mean pressure's), "
+        "'conformal' (continuous sliding: the stationary body worn down to its rigidly "
+        "approaching counterface, by the area of the last window's wear rate; e: the "
+        "extrapolated wear's error (dN - 1) |dh_k - dh_(k-1)| / 2 over the total wear |h|, the "
+        "increment's change held to cycle_jump.stability_tolerance); 'auto': 'conformal' for "
+        "loading.motion = 'continuous', else 'increment'", choices=SCHEMES),
     Key("cycle_jump.stability_tolerance", float, 0.25, "1",
-        "the 'wear' estimate: largest relative change of the per-cycle wear increment over a "
-        "jump (a jump longer than the contact takes to heal its wear makes the increment "
-        "see-saw from cycle to cycle)", max=10.0, **POSITIVE),
+        "'conformal': largest relative change of the per-cycle wear increment over a jump (a "
+        "jump past the contact's healing makes the increment see-saw from block to block)",
+        max=10.0, **POSITIVE),
     Key("cycle_jump.output_cycles", list[float], [], "1",
         "cycle counts the blocks land on exactly (their profiles are in results.h5), each at most "
         "loading.cycles and listed once", max=1e9, **POSITIVE),
@@ -129,6 +138,9 @@ def jump_checks(v: dict) -> list[str]:
     errors = []
     if v["loading.cycles"] == 0:
         errors.append("cycle_jump.enabled = true needs loading.cycles > 0 (the cycles to reach)")
+    if v["cycle_jump.scheme"] == "conformal" and v["loading.motion"] != "continuous":
+        errors.append(f"cycle_jump.scheme = 'conformal' needs loading.motion = 'continuous' (a "
+                      f"contact that stays in place), not {v['loading.motion']!r}")
     for i, n in enumerate(v["cycle_jump.output_cycles"]):
         if n != int(n) or n > v["loading.cycles"]:
             errors.append(f"cycle_jump.output_cycles[{i}] = {n} must be a whole number of cycles "
@@ -171,9 +183,9 @@ class CycleJumps:
         self.tolerance, self.max_jump = g("cycle_jump.tolerance"), g("cycle_jump.max_jump")
         self.growth, self.fixed = g("cycle_jump.growth"), g("cycle_jump.fixed_jump")
         self.start_cycles = g("cycle_jump.start_cycles")
-        estimate = g("cycle_jump.estimate")
-        self.estimate = estimate if estimate != "auto" else (
-            "wear" if k.motion == "continuous" else "increment")
+        scheme = g("cycle_jump.scheme")
+        self.scheme = scheme if scheme != "auto" else (
+            "conformal" if k.motion == "continuous" else "increment")
         self.stability = g("cycle_jump.stability_tolerance")
         self.block = 1  # the length (cycles) of the block being judged
         self.stops = sorted({int(n) for n in g("cycle_jump.output_cycles")} | {self.target})
@@ -181,7 +193,7 @@ class CycleJumps:
                        if f in master.fields]
         #: the stationary body's wear fields of continuous sliding, extrapolated conformally
         rotating = g("loading.rotating_body")
-        self.conformal = [f for f in self.fields if self.estimate == "wear"
+        self.conformal = [f for f in self.fields if self.scheme == "conformal"
                           and (f == "h_slider") == (rotating == "base")]
         self.weights = self._field_weights()
         self.slider_weights = scene.contact_weights("slider")
@@ -414,12 +426,12 @@ class CycleJumps:
         return np.interp(xb, xs[order], gap[order])
 
     def change(self, previous, increment: dict[str, np.ndarray], p: np.ndarray) -> float:
-        """The error estimate ``e`` (:attr:`estimate`; module docstring) of a block of
+        """The error estimate ``e`` (:attr:`scheme`; module docstring) of a block of
         :attr:`block` cycles from the last accepted cycle's ``previous = (increment, p)`` and
         this cycle's (p: the cycle-mean slider pressure)."""
         old_increment, old_p = previous
         changed = self.increment_change(old_increment, increment)
-        if self.estimate == "wear":
+        if self.scheme == "conformal":
             return max(self.wear_error(old_increment, increment),
                        changed * self.tolerance / self.stability)
         w = self.slider_weights

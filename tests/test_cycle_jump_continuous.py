@@ -1,6 +1,6 @@
 """Cycle jumping on continuous sliding (issue 19 item 6, cosim/cycle_jump.py): the conformal
-extrapolation of the stationary body's wear, the 'wear' error estimate against the true error of
-a jump, and the 3,600 m block-on-ring scene's mechanism on its first 500 m."""
+extrapolation of the stationary body's wear, the conformal scheme's error estimate against the
+true error of a jump, and the 3,600 m block-on-ring scene's mechanism on its first 500 m."""
 
 from pathlib import Path
 
@@ -11,7 +11,7 @@ import pytest
 import cosim.run
 from cosim.cycle_jump import CycleJumps, conformal_wear
 from cosim.run import run_scenario
-from cosim.scenario import load_scenario
+from cosim.scenario import ScenarioError, load_scenario
 
 LONG = Path(__file__).resolve().parents[1] / "scenarios" / "tribometer" / "block_on_ring_long.toml"
 QUIET = ["output.figures=false", "output.vtu=false"]
@@ -42,7 +42,7 @@ def test_conformal_wear_wears_the_area_down_to_the_counterface():
 
 
 class _OneBlock(CycleJumps):
-    """Cycles one by one up to ``n0``, then blocks of ``length`` cycles; records the 'wear'
+    """Cycles one by one up to ``n0``, then blocks of ``length`` cycles; records the wear
     estimate of each block (a test driver: the block's length is the test's, not the error
     control's)."""
 
@@ -60,7 +60,7 @@ class _OneBlock(CycleJumps):
 def test_the_wear_estimate_bounds_the_error_of_a_jump(tmp_path, monkeypatch, length):
     """A block of 4 or 30 revolutions after 30 simulated one by one (block_on_ring_long.toml, two
     windows a revolution): the base's recession against the unjumped run's (L1 over the
-    contact, relative to its wear) is below the block's 'wear' estimate e and above e / 20
+    contact, relative to its wear) is below the block's wear-error estimate e and above e / 20
     (measured true / e = 0.65 at 4 and 0.17 at 30 revolutions: the conformal extrapolation
     does better than the linear change of dh the estimate assumes). Planted: the estimate
     without its (dN - 1) factor reads 0.2 of the true error at 30 revolutions, and fails."""
@@ -112,3 +112,9 @@ def test_500_m_of_block_on_ring_by_conformal_jumps(tmp_path):
     width = np.ptp(x[h > 0.01 * h.max()])
     assert width == pytest.approx((12 * 20e-3 * worn[-1]) ** (1 / 3), rel=0.06, abs=0)
     assert np.trapezoid(np.abs(h - tight), x) / np.trapezoid(tight, x) < 3e-3
+
+
+def test_conformal_jumps_need_continuous_motion():
+    with pytest.raises(ScenarioError, match="cycle_jump.scheme = 'conformal' needs "
+                                            "loading.motion = 'continuous'.*'triangular'"):
+        load_scenario(LONG, ["loading.motion=triangular", "cycle_jump.scheme=conformal"])
