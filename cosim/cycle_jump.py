@@ -397,7 +397,8 @@ class CycleJumps:
         for f, d in increment.items():
             extra = (length - 1) * d
             if f in self.conformal:
-                extra = conformal_wear(self._gap(f), self.weights[f], float(self.weights[f] @ extra))
+                w = self.weights[f]
+                extra = conformal_wear(self._gap(f), w, float(w @ extra))
             self.scene.offsets[f] = self.scene.offsets.get(f, 0.0) + extra
             m.fields[f] = m.fields[f] + extra
         m.fields_changed()
