@@ -186,7 +186,7 @@ def _run(scenario, out: Path, observers, stop: StopRequest, run: dict,
         summary.update(status="failed", error=error)
         write_failed = True
     summary["wall_time_s"] = checkpoints.wall_time()
-    if not write_failed:
+    if not write_failed and h5.exists():  # none if the run failed before its first window
         write_summary(h5, summary)
     write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     tell(summary["warnings"])

@@ -74,3 +74,20 @@ def test_a_batch_member_past_its_timeout_gets_a_timed_out_summary(tmp_path):
         t = f["windows/t"][:]
     assert summary["windows"] == t.size == row["windows"]
     assert summary["t_end_s"] == (t[-1] if t.size else 0.0) < 60.0
+
+
+def test_a_crash_before_the_first_window_still_writes_summary_json(tmp_path, monkeypatch):
+    """An exception while the cycle jumps are set up (before any window, so results.h5 holds no
+    rows yet): summary.json says "crashed" with 0 windows. Planted: the summary written into
+    the results file regardless -> FileNotFoundError, no summary.json (the bug this guards)."""
+    from cosim import cycle_jump
+
+    def broken(self, *args, **kwargs):
+        raise ZeroDivisionError("planted in set-up")
+
+    monkeypatch.setattr(cycle_jump.CycleJumps, "__init__", broken)
+    with pytest.raises(ZeroDivisionError, match="planted"):
+        run_scenario(loads_scenario("", "jumps", fretting(40, True, elements=2)), tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "crashed" and summary["windows"] == 0
+    assert "planted in set-up" in summary["error"]
