@@ -21,8 +21,12 @@ in the slipping zone only); over the window's length it is the slip speed the we
 
 Solution: a semi-smooth Newton (primal-dual active set) on the node states. For fixed states
 the equations are linear and are solved exactly; the iteration stops when the solution
-reproduces the states (a cycle of states is an error: the master then cuts the step).
-Units: m, Pa, N/m (forces per unit depth).
+reproduces the states (a cycle of states is an error: the master then cuts the step). The
+solution depends only on the states it settles on, so two things that only save work are kept:
+the LU factors of the linear system per set of node states on the operator
+(:attr:`InterfaceOperator.factors`: a window's coupling iterations and the next cycles meet the
+same operator and states again), and the caller may pass the states of an earlier solution as
+the first guess (``guess``). Units: m, Pa, N/m (forces per unit depth).
 """
 
 from __future__ import annotations
@@ -31,8 +35,11 @@ import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as la
 
 OPEN, STICK, SLIP_POS, SLIP_NEG = 0, 1, 2, 3
+FRESH_STICK = 4  # in a factorisation's key: a fresh node that sticks (its row is tau_i = 0)
+FACTORS_KEPT = 8  # LU factorisations kept per operator, the most recently used
 
 
 class StickSlipError(RuntimeError):
@@ -41,12 +48,35 @@ class StickSlipError(RuntimeError):
 
 @dataclass(frozen=True)
 class InterfaceOperator:
-    """The condensed relative-displacement operators (m/Pa) on the slider's contact nodes."""
+    """The condensed relative-displacement operators (m/Pa) on the slider's contact nodes, and
+    the LU factors of the stick-slip systems solved with them (key: the node states and the
+    problem's constants, :meth:`StickSlip.system`; at most :data:`FACTORS_KEPT`)."""
 
     nn: np.ndarray
     nt: np.ndarray
     tn: np.ndarray
     tt: np.ndarray
+    factors: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def nbytes(self) -> int:
+        """Memory held (bytes): the four blocks and the kept factorisations."""
+        return (sum(a.nbytes for a in (self.nn, self.nt, self.tn, self.tt))
+                + sum(s.lu.nbytes for s in self.factors.values()))
+
+
+@dataclass(frozen=True)
+class LinearSystem:
+    """The linear equations of fixed node states, factorised: the contact nodes ``C``, the
+    sticking nodes with a tangential spring ``S`` and their rows, the LU factors
+    (:func:`scipy.linalg.lu_factor`) and the force row's scale (m, the mean contact weight)."""
+
+    C: np.ndarray
+    S: np.ndarray
+    s_rows: np.ndarray
+    lu: np.ndarray
+    piv: np.ndarray
+    scale: float
 
 
 @dataclass(frozen=True)
@@ -107,49 +137,81 @@ class StickSlip:
                 SLIP_POS if tau_trial[i] >= 0 else SLIP_NEG)
         return state
 
-    def solve_states(self, state: np.ndarray, Y: float) -> tuple[np.ndarray, np.ndarray, float]:
-        """The exact solution (p, tau, Y) for fixed node states."""
+    def system(self, state: np.ndarray) -> LinearSystem:
+        """The factorised equations for fixed node states: from the operator's kept factors when
+        the same states (fresh sticking nodes told apart) and constants met it before, else
+        assembled, factorised and kept (the least recently used beyond :data:`FACTORS_KEPT`
+        dropped)."""
+        code = state if self.fresh is None else np.where(self.fresh & (state == STICK),
+                                                        FRESH_STICK, state)
+        key = (code.astype(np.int8).tobytes(), self.mu, self.eps_n, self.eps_t,
+               self.load is not None, self.weights.tobytes())
+        factors = self.op.factors
+        found = factors.pop(key, None)  # re-inserted below: the most recently used last
+        if found is None:
+            found = self._factorise(state)
+        factors[key] = found
+        while len(factors) > FACTORS_KEPT:
+            del factors[next(iter(factors))]
+        return found
+
+    def _factorise(self, state: np.ndarray) -> LinearSystem:
+        """Assemble and LU-factorise the equations of fixed node states (:meth:`solve_states`)."""
         op, en, et = self.op, self.eps_n, self.eps_t
         C = np.flatnonzero(state != OPEN)
         S = np.flatnonzero(state == STICK)
         if self.fresh is not None:  # a fresh node sticks without shear: its row is tau_i = 0
             S = S[~self.fresh[S]]
         n = C.size
-        p, tau = np.zeros(self.gn0.size), np.zeros(self.gn0.size)
-        if n == 0:
-            return p, tau, Y
         pos = np.full(self.gn0.size, -1)
         pos[C] = np.arange(n)
         force = self.load is not None
+        scale = float(np.mean(self.weights[C])) if force and n else 1.0
+        s_rows = n + pos[S]
+        if n == 0:  # no contact: nothing to solve
+            return LinearSystem(C, S, s_rows, np.zeros((0, 0)), np.zeros(0, np.int32), scale)
         size = 2 * n + force
-        J, r = np.zeros((size, size)), np.zeros(size)
+        J = np.zeros((size, size))
         # normal rows: p_i + eps_n (A_nn p + A_nt tau + Y)_i = -eps_n gn0_i
         J[:n, :n] = en * op.nn[np.ix_(C, C)] + np.eye(n)
         J[:n, n:2 * n] = en * op.nt[np.ix_(C, C)]
-        r[:n] = -en * self.gn0[C]
         if force:  # Y scaled as eps_n Y (Pa), the force row by the mean contact weight
             J[:n, 2 * n] = 1.0
-            scale = float(np.mean(self.weights[C]))
             J[2 * n, :n] = self.weights[C] / scale
-            r[2 * n] = self.load / scale
-        else:
-            r[:n] -= en * Y
         # tangential rows: stick: tau_i + eps_t (A_tn p + A_tt tau)_i = -eps_t (gt0 - g_pl)_i;
         # slip: tau_i -+ mu p_i = 0
         rows = n + np.arange(n)
         J[rows, n + np.arange(n)] = 1.0
         if S.size:
-            s_rows = n + pos[S]
             J[np.ix_(s_rows, np.arange(n))] += et * op.tn[np.ix_(S, C)]
             J[np.ix_(s_rows, n + np.arange(n))] += et * op.tt[np.ix_(S, C)]
-            r[s_rows] = -et * (self.gt0[S] - self.g_pl[S])
         for code, sign in ((SLIP_POS, 1.0), (SLIP_NEG, -1.0)):
             K = np.flatnonzero(state == code)
             J[n + pos[K], pos[K]] = -sign * self.mu
-        full = np.linalg.solve(J, r)
+        lu, piv = la.lu_factor(J, check_finite=False)
+        if np.any(np.diag(lu) == 0.0):
+            raise np.linalg.LinAlgError("Singular matrix")
+        return LinearSystem(C, S, s_rows, lu, piv, scale)
+
+    def solve_states(self, state: np.ndarray, Y: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """The exact solution (p, tau, Y) for fixed node states."""
+        system = self.system(state)
+        C, S, n = system.C, system.S, system.C.size
+        p, tau = np.zeros(self.gn0.size), np.zeros(self.gn0.size)
+        if n == 0:
+            return p, tau, Y
+        force = self.load is not None
+        r = np.zeros(2 * n + force)
+        r[:n] = -self.eps_n * self.gn0[C]
+        if force:
+            r[2 * n] = self.load / system.scale
+        else:
+            r[:n] -= self.eps_n * Y
+        r[system.s_rows] = -self.eps_t * (self.gt0[S] - self.g_pl[S])
+        full = la.lu_solve((system.lu, system.piv), r, check_finite=False)
         p[C], tau[C] = full[:n], full[n:2 * n]
         if force:
-            Y = full[2 * n] / en
+            Y = full[2 * n] / self.eps_n
         return p, tau, Y
 
 
@@ -157,9 +219,16 @@ DAMPINGS = (0.3, 3.0, np.inf)  # the state update's stiffness, in 1/A_tt[i, i]; 
 
 
 def solve_stick_slip(problem: StickSlip, p0: np.ndarray, tau0: np.ndarray, Y0: float,
-                     max_iterations: int = 60) -> tuple[np.ndarray, np.ndarray, float, int]:
-    """Pressure, shear traction (Pa), offset Y (m) and iterations of one step, from the start
-    values p0, tau0, Y0 (the last solution: a warm start). Raises :class:`StickSlipError`.
+                     max_iterations: int = 60, guess: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, float, int, np.ndarray]:
+    """Pressure, shear traction (Pa), offset Y (m), iterations and the node states of one step,
+    from the start values p0, tau0, Y0 (the last solution: a warm start). Raises
+    :class:`StickSlipError`.
+
+    guess: node states to try first (those of an earlier solution at the same offset: a
+    window's coupling iterations, the same point of the last cycle); where they do not reproduce
+    themselves, the iteration goes on from the solution they gave. The result is the same either
+    way (the states it settles on define it); the guess saves iterations.
 
     The state update starts with the stiffness 0.3/A_tt[i, i]: with the penalty eps_t itself
     the states cycle at the first step of a fretting stroke (the whole contact flips between
@@ -171,14 +240,15 @@ def solve_stick_slip(problem: StickSlip, p0: np.ndarray, tau0: np.ndarray, Y0: f
     it = 0
     for damping in DAMPINGS:
         problem = dataclasses.replace(problem, damping=damping)
-        state = problem.states(p, tau, Y)
+        state = problem.states(p, tau, Y) if guess is None else guess
+        guess = None
         seen = {state.tobytes()}
         while it < max_iterations:
             it += 1
             p, tau, Y = problem.solve_states(state, Y)
             new = problem.states(p, tau, Y)
             if np.array_equal(new, state):
-                return p, tau, Y, it
+                return p, tau, Y, it, state
             if new.tobytes() in seen:
                 break  # a cycle: try the next update stiffness
             seen.add(new.tobytes())

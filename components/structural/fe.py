@@ -52,6 +52,10 @@ from ..discretisation.space import SIDE_FACES_KEY, SOLVER_KEY, space_of, tangent
 
 
 FRICTION_MODELS = ("stribeck", "coulomb")
+#: memory budget (bytes) of the Coulomb interface operators kept per sliding offset X with their
+#: factorisations (:meth:`StructuralComponent._coulomb_operator`; a fretting stroke meets the
+#: same few offsets every cycle); the least recently used are dropped when a new one is built
+OPERATOR_CACHE_BYTES = 48e6
 
 
 def friction_direction(V: float, v_reg: float) -> float:
@@ -463,6 +467,7 @@ class StructuralComponent(ContactStepping):
                                                 base_mesh.p.shape[1], thermal_strain)
         self.outputs = self.space.totals(outputs)
         self._operator_key = None
+        self._coulomb_operators: dict[float, tuple] = {}  # X -> (map, operator, hints)
         self._in = self.initial_inputs(T0)
         self.initialize(0.0)
 
@@ -523,7 +528,7 @@ class StructuralComponent(ContactStepping):
         """Contact state at time t (s) with Coulomb stick-slip (:mod:`components.structural.coulomb`)."""
         k, state = self.kinematics, self._state
         X = k.X(t)
-        m, op = self._coulomb_operator(X)
+        m, op, hints = self._coulomb_operator(X)
         Ts, Tb = self._temperatures()
         w = self.slider.weights
         gn0 = self._rigid_gap(m, Ts, Tb)
@@ -537,8 +542,10 @@ class StructuralComponent(ContactStepping):
             Y = state["Y"][0] if np.any(p0 > 0) else -np.min(gn0) - load / (self.penalty * w.sum())
         problem = StickSlip(op, gn0, gt0, state["g_pl"], self.coulomb, self.penalty,
                             self.tangential_penalty, w, load, fresh=p0 <= 0)
+        direction = math.copysign(1.0, k.V(t)) if k.V(t) else 0.0
         try:
-            p, tau, Y, its = solve_stick_slip(problem, p0, tau0, Y)
+            p, tau, Y, its, hints[direction] = solve_stick_slip(problem, p0, tau0, Y,
+                                                                guess=hints.get(direction))
         except StickSlipError as exc:
             raise ComponentError(f"{self.name}: Coulomb contact at t = {t:.9g} s: {exc}") from exc
         g_pl, slip = plastic_slip(problem, p, tau, Y)
@@ -549,10 +556,22 @@ class StructuralComponent(ContactStepping):
                 "newton_iterations": np.array([its]), "g_pl": g_pl}
 
     def _coulomb_operator(self, X: float):
-        """Interface map and the condensed relative-displacement operators (m/Pa) of both
-        bodies at offset X (m), cached like :meth:`_contact_operator`."""
-        if self._operator_key == ("coulomb", X):
-            return self._operator
+        """Interface map, the condensed relative-displacement operators (m/Pa) of both bodies at
+        offset X (m) and the node states last solved there per direction of motion (the first
+        guess of the next solve there), kept per X within :data:`OPERATOR_CACHE_BYTES` (least
+        recently used dropped first) until a body is rebuilt (:meth:`move_mesh`)."""
+        kept = self._coulomb_operators
+        found = kept.pop(X, None)  # re-inserted below: the most recently used last
+        if found is None:
+            found = self._build_coulomb_operator(X)
+            while kept and found[1].nbytes + sum(e[1].nbytes for e in kept.values()) > \
+                    OPERATOR_CACHE_BYTES:
+                del kept[next(iter(kept))]
+        kept[X] = found
+        return found
+
+    def _build_coulomb_operator(self, X: float):
+        """(interface map, :class:`InterfaceOperator`, no hints) at offset X (m)."""
         ns, nb = self.slider_x.size, self.base_x.size
         m = self.interface_map(X)
         Cs, Cb, P, w = self.slider.compliance, self.base.compliance, m.P, self.slider.weights
@@ -563,9 +582,7 @@ class StructuralComponent(ContactStepping):
 
         op = InterfaceOperator(nn=block(y_s, y_s, y_b, y_b), nt=block(y_s, x_s, y_b, x_b),
                                tn=block(x_s, y_s, x_b, y_b), tt=block(x_s, x_s, x_b, x_b))
-        self._operator_key = ("coulomb", X)
-        self._operator = (m, op)
-        return self._operator
+        return m, op, {}
 
     def _contact_operator(self, X: float, V: float):
         """Interface map, gap-per-pressure matrix A (m/Pa), friction coefficient and direction at
@@ -633,6 +650,7 @@ class StructuralComponent(ContactStepping):
                                            old.thermal_operator_bytes, weights=old.weights,
                                            tangential=old.tangential))
         self._operator_key = None
+        self._coulomb_operators.clear()
 
     def _geometry(self) -> dict[str, np.ndarray]:
         """Each body's present node coordinates (m): the mesh its operators are built on."""
