@@ -32,6 +32,7 @@ the first guess (``guess``). Units: m, Pa, N/m (forces per unit depth).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,11 @@ class InterfaceOperator:
     tt: np.ndarray
     factors: dict = dataclasses.field(default_factory=dict, compare=False, repr=False)
 
+    @functools.cached_property
+    def tt_diagonal(self) -> np.ndarray:
+        """The diagonal of ``tt`` (m/Pa): each node's own tangential compliance."""
+        return np.diag(self.tt).copy()
+
     @property
     def nbytes(self) -> int:
         """Memory held (bytes): the four blocks and the kept factorisations."""
@@ -77,6 +83,21 @@ class LinearSystem:
     lu: np.ndarray
     piv: np.ndarray
     scale: float
+
+
+@dataclass(frozen=True)
+class Solution:
+    """One step's solution: pressure ``p`` and shear traction ``tau`` (Pa), offset ``Y`` (m),
+    the semi-smooth Newton's iterations, the node states it settled on and the gaps (m) they
+    give (normal ``gn``, relative tangential displacement ``gt``)."""
+
+    p: np.ndarray
+    tau: np.ndarray
+    Y: float
+    iterations: int
+    state: np.ndarray
+    gn: np.ndarray
+    gt: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -116,16 +137,18 @@ class StickSlip:
         """Per node, the stiffness (Pa/m) of the tangential state update: ``damping`` times the
         bodies' own tangential stiffness 1/A_tt[i, i], at most eps_t (which the penalty would
         give)."""
-        return np.minimum(self.eps_t, self.damping / np.maximum(np.diag(self.op.tt), 1e-300))
+        return np.minimum(self.eps_t, self.damping / np.maximum(self.op.tt_diagonal, 1e-300))
 
-    def states(self, p: np.ndarray, tau: np.ndarray, Y: float) -> np.ndarray:
+    def states(self, p: np.ndarray, tau: np.ndarray, Y: float,
+               gaps: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
         """Node states (OPEN, STICK, SLIP_POS, SLIP_NEG) that the solution (p, tau, Y) implies.
 
         A node sticks if ``tau - c_t s`` lies within the friction cone, ``s = g_t - g_pl +
         tau/eps_t`` being the slip the solution implies (0 when its stick is consistent); the
         semi-smooth Newton converges to the same solution for any ``c_t > 0``, and ``c_t`` of
-        the bodies' own stiffness rather than the stiff penalty keeps it from cycling."""
-        gn, gt = self.gaps(p, tau, Y)
+        the bodies' own stiffness rather than the stiff penalty keeps it from cycling.
+        ``gaps``: :meth:`gaps` of (p, tau, Y) where already known."""
+        gn, gt = self.gaps(p, tau, Y) if gaps is None else gaps
         p_trial = -self.eps_n * gn
         tau_trial = tau - self.c_t * (gt - self.reference(gt) + tau / self.eps_t)
         state = np.where(tau_trial >= 0, SLIP_POS, SLIP_NEG)
@@ -219,11 +242,9 @@ DAMPINGS = (0.3, 3.0, np.inf)  # the state update's stiffness, in 1/A_tt[i, i]; 
 
 
 def solve_stick_slip(problem: StickSlip, p0: np.ndarray, tau0: np.ndarray, Y0: float,
-                     max_iterations: int = 60, guess: np.ndarray | None = None
-                     ) -> tuple[np.ndarray, np.ndarray, float, int, np.ndarray]:
-    """Pressure, shear traction (Pa), offset Y (m), iterations and the node states of one step,
-    from the start values p0, tau0, Y0 (the last solution: a warm start). Raises
-    :class:`StickSlipError`.
+                     max_iterations: int = 60, guess: np.ndarray | None = None) -> Solution:
+    """The :class:`Solution` of one step from the start values p0, tau0 (Pa), Y0 (m) (the last
+    solution: a warm start). Raises :class:`StickSlipError`.
 
     guess: node states to try first (those of an earlier solution at the same offset: a
     window's coupling iterations, the same point of the last cycle); where they do not reproduce
@@ -246,9 +267,10 @@ def solve_stick_slip(problem: StickSlip, p0: np.ndarray, tau0: np.ndarray, Y0: f
         while it < max_iterations:
             it += 1
             p, tau, Y = problem.solve_states(state, Y)
-            new = problem.states(p, tau, Y)
+            gaps = problem.gaps(p, tau, Y)
+            new = problem.states(p, tau, Y, gaps)
             if np.array_equal(new, state):
-                return p, tau, Y, it, state
+                return Solution(p, tau, Y, it, state, *gaps)
             if new.tobytes() in seen:
                 break  # a cycle: try the next update stiffness
             seen.add(new.tobytes())
@@ -257,16 +279,14 @@ def solve_stick_slip(problem: StickSlip, p0: np.ndarray, tau0: np.ndarray, Y0: f
                          f"every state-update stiffness {DAMPINGS}")
 
 
-def plastic_slip(problem: StickSlip, p: np.ndarray, tau: np.ndarray,
-                 Y: float) -> tuple[np.ndarray, np.ndarray]:
-    """The plastic slips (m) after the step, and the local slip (m) of the step.
+def plastic_slip(problem: StickSlip, solution: Solution) -> tuple[np.ndarray, np.ndarray]:
+    """The plastic slips (m) after the step of ``solution``, and the local slip (m) of the step.
 
     The plastic slip stays where the node sticks, becomes ``g_t + tau/eps_t`` where it slips
     and follows ``g_t`` where it is open (no tangential spring is kept out of contact). The
     local slip is its change at the nodes in contact; zero at open nodes and at fresh ones (a
     node that has just touched down has not slid over the other surface)."""
-    state = problem.states(p, tau, Y)
-    _, gt = problem.gaps(p, tau, Y)
-    g_pl = np.where(state == STICK, problem.reference(gt), gt + tau / problem.eps_t)
+    state, gt = solution.state, solution.gt
+    g_pl = np.where(state == STICK, problem.reference(gt), gt + solution.tau / problem.eps_t)
     slip = np.where(state == OPEN, 0.0, g_pl - problem.reference(gt))
     return g_pl, slip

@@ -544,16 +544,16 @@ class StructuralComponent(ContactStepping):
                             self.tangential_penalty, w, load, fresh=p0 <= 0)
         direction = math.copysign(1.0, k.V(t)) if k.V(t) else 0.0
         try:
-            p, tau, Y, its, hints[direction] = solve_stick_slip(problem, p0, tau0, Y,
-                                                                guess=hints.get(direction))
+            sol = solve_stick_slip(problem, p0, tau0, Y, guess=hints.get(direction))
         except StickSlipError as exc:
             raise ComponentError(f"{self.name}: Coulomb contact at t = {t:.9g} s: {exc}") from exc
-        g_pl, slip = plastic_slip(problem, p, tau, Y)
+        hints[direction] = sol.state
+        g_pl, slip = plastic_slip(problem, sol)
         dt = t - self.t
-        v = np.abs(slip) / dt if dt > 0 else np.zeros_like(p)
-        gap, _ = problem.gaps(p, tau, Y)
-        return {**coulomb_state(t, X, Y, p, tau, v, gap, self.coulomb, w, m, self.base.weights),
-                "newton_iterations": np.array([its]), "g_pl": g_pl}
+        v = np.abs(slip) / dt if dt > 0 else np.zeros_like(sol.p)
+        return {**coulomb_state(t, X, sol.Y, sol.p, sol.tau, v, sol.gn, self.coulomb, w, m,
+                                self.base.weights),
+                "newton_iterations": np.array([sol.iterations]), "g_pl": g_pl}
 
     def _coulomb_operator(self, X: float):
         """Interface map, the condensed relative-displacement operators (m/Pa) of both bodies at
