@@ -45,6 +45,7 @@ step per accepted window) it is allowed in every scheme, under the same rule.
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass, field
@@ -229,7 +230,8 @@ class Master:
 
     def _plan(self, tick: int, dt_ticks: int, end: int) -> int:
         """Length (ticks) of the next window: equal windows up to the next event."""
-        target = min([e for e in self.events if e > tick] + [end])
+        later = bisect.bisect_right(self.events, tick)  # the events are sorted
+        target = min(self.events[later], end) if later < len(self.events) else end
         remaining = target - tick
         n = max(1, math.ceil(remaining / dt_ticks - 1e-9))
         return remaining // n
@@ -403,7 +405,7 @@ class Master:
         self._tick, self._dt_ticks, self.rejected = meta["tick"], meta["dt_ticks"], meta["rejected"]
         if self.step_control is not None and "step_control" in meta:
             self.step_control.load_state(meta["step_control"])
-        self.events = list(meta["events"])
+        self.events = sorted(meta["events"])
         self._history = [(dt, np.array(arrays[f"history.{j}"]))
                          for j, dt in enumerate(meta["history_dt"])]
         self.acceleration.load_past({k: arrays[f"acceleration.{k}"] for k in meta["acceleration"]})
