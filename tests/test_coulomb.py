@@ -9,7 +9,7 @@ import pytest
 
 from components.bodies.geometry import hertz_half_width
 from cosim.run import run_scenario
-from cosim.scenario import loads_scenario
+from cosim.scenario import load_scenario, loads_scenario
 from cosim.scene import build_scene
 
 MU, FORCE, R, E, NU = 0.9, 18.5e3, 6e-3, 200e9, 0.3  # McColl's pair: steel on steel
@@ -113,3 +113,76 @@ def test_partial_slip_wears_only_where_it_slips(tmp_path):
         "slider")
     assert worn_b == pytest.approx(weights @ h, rel=1e-9, abs=0)
     assert summary["mass_audit_rel_error"] < 1e-10
+
+
+MCCOLL = "scenarios/validation/mccoll2004_fretting.toml"
+
+
+def solve_steps(structural, steps, clear):
+    """Step McColl's structural component (no wear) through ``steps`` (t, dt), each twice from
+    the same start (as a window's second coupling iteration does); with ``clear``, its kept
+    operators, factorisations and guesses dropped before every solve (the solver without
+    them). Returns the outputs of the steps and the Newton iterations."""
+    token, outputs, iterations = structural.save_state(), [], 0
+    for t, dt in steps:
+        structural.save_state(token)
+        for _ in range(2):
+            structural.restore_state(token)
+            if clear:
+                structural._coulomb_operators.clear()
+            structural.do_step(t, dt)
+            iterations += int(structural._state["newton_iterations"][0])
+        outputs.append(structural.get_outputs())
+    return outputs, iterations
+
+
+def test_kept_operators_factors_and_guesses_do_not_change_the_solution():
+    """Issue 19 (the McColl validation in <= 60 s): the interface operator kept per offset X,
+    the LU factors kept per node-state set and the last states at X as the first guess only
+    save work. Over the press, two strokes of McColl's pair, a moved base mesh (the kept
+    operators must go with it) and two strokes more, each step solved twice from the same
+    start, the tractions, gaps and slips equal those of the solver without them to 1e-12
+    (measured: bit-identical), in 0.8x its Newton iterations or fewer (measured 0.66x; 0.27x
+    over the whole validation run, whose cycles repeat). Planted faults, each caught: the
+    factor key without the fresh-stick code (the fresh node's row tau_i = 0 reused for a
+    sticking spring: tau off by its whole size), and move_mesh not clearing the kept operators
+    (the old mesh's compliance: p off by 2.9e-5 of its peak)."""
+    dt = 0.025
+    press = [(k * dt, dt) for k in range(40)]  # ramp to 0.5 s, held to 1 s
+    strokes = [(1.0 + k * dt, dt) for k in range(160)]  # four cycles at 1 Hz
+    runs = []
+    for clear in (False, True):
+        structural = build_scene(load_scenario(MCCOLL)).structural
+        structural.initialize(0.0)
+        before, its_before = solve_steps(structural, press + strokes[:80], clear)
+        coords = structural.base.mesh.p.copy()
+        coords[1] *= 1.0 - 1e-3  # the base 0.1 % lower, as a worn mesh moves along y
+        structural.move_mesh("base", coords)
+        after, its_after = solve_steps(structural, strokes[80:], clear)
+        runs.append((before + after, its_before + its_after))
+    (kept, its_kept), (plain, its_plain) = runs
+    for a, b in zip(kept, plain):
+        for key in ("p", "tau", "v", "gap", "Y"):
+            scale = max(np.max(np.abs(b[key])), 1e-300)
+            assert np.max(np.abs(a[key] - b[key])) <= 1e-12 * scale, key
+    assert its_kept <= 0.8 * its_plain, (its_kept, its_plain)
+
+
+def test_kept_operators_stay_within_their_memory_budget(monkeypatch):
+    """The interface operators kept per offset X (components/structural/fe.py) stay within
+    OPERATOR_CACHE_BYTES, the least recently used dropped first, and a kept one is returned
+    as it is. Budget set to 3.5 operators of McColl's pair (445,568 bytes each, measured):
+    after six offsets, three kept, the last three; planted fault: no eviction (six kept),
+    caught."""
+    from components.structural import fe
+
+    structural = build_scene(load_scenario(MCCOLL)).structural
+    one = structural._build_coulomb_operator(0.0)[1].nbytes
+    monkeypatch.setattr(fe, "OPERATOR_CACHE_BYTES", 3.5 * one)
+    offsets = [k * 2.5e-6 for k in range(6)]
+    for X in offsets:
+        structural._coulomb_operator(X)
+    kept = structural._coulomb_operators
+    assert list(kept) == offsets[3:]
+    assert sum(entry[1].nbytes for entry in kept.values()) <= fe.OPERATOR_CACHE_BYTES
+    assert structural._coulomb_operator(offsets[-1]) is kept[offsets[-1]]
