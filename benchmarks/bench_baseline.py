@@ -69,11 +69,11 @@ def export(ref: str, where: Path) -> Path:
     return tree
 
 
-def timed_run(tree: Path, out: Path, case: str) -> dict:
-    """One run of ``case`` by the code in ``tree``, in a fresh process; its times and work."""
+def timed_run(tree: Path, out: Path, scenario: str, overrides: list[str]) -> dict:
+    """One run of ``scenario`` (a path in ``tree``) with ``overrides`` by the code in ``tree``,
+    in a fresh process; its times and work."""
     env = {**os.environ, "TRIBOSIM_BUILD_DIR": str(tree / "build"), "PYTHONPATH": str(tree),
            **{var: "1" for var in THREADS}}
-    scenario, overrides, _ = CASES[case]
     done = subprocess.run([sys.executable, "-c", RUN, str(out), scenario, json.dumps(overrides)],
                           cwd=tree, env=env, check=True,
                           capture_output=True, text=True)
@@ -85,7 +85,8 @@ def compare(baseline: str, repeats: int, tmp: Path, case: str) -> dict:
     runs: dict[str, list[dict]] = {name: [] for name in trees}
     for i in range(repeats + 1):  # the first pair warms the caches and is not counted
         for name, tree in trees.items():
-            result = timed_run(tree, tmp / f"run-{len(runs[name])}-{name.split()[0]}-{i}", case)
+            result = timed_run(tree, tmp / f"run-{len(runs[name])}-{name.split()[0]}-{i}",
+                               *CASES[case][:2])
             if i:
                 runs[name].append(result)
     return runs

@@ -1,71 +1,126 @@
-"""Wall time of the McColl 2004 fretting validation case on one core (issue 12: target <= 5 min;
-the published FE models took 4.7 h and 5.7 h on one CPU).
+"""Wall and CPU time of the McColl 2004 fretting validation case on one core (issue 12: target
+<= 5 min; issue 19: <= 60 s; the published FE models took 4.7 h and 5.7 h on one CPU).
 
-Runs ``scenarios/validation/mccoll2004_fretting.toml`` once in this process with one BLAS thread
-(``OMP_NUM_THREADS`` etc. set to 1 before numpy loads), after building the FMUs, and reports the
-wall time with the breakdown of ``summary.json["timings_s"]``, the windows, the cycles simulated
-and the jumps. The machine's load average at the start and the end is reported beside it: this
-box is shared, and a loaded machine stretches every number.
+Runs ``scenarios/validation/mccoll2004_fretting.toml`` in fresh processes with one BLAS
+thread (:func:`bench_baseline.timed_run`), ``--repeats`` times after building the FMUs; with
+``--baseline REF`` the code of commit REF runs it too (exported and built as
+:func:`bench_baseline.export` does), the two trees alternating, one warm-up run each first, so
+that both meet the same load. Reports the medians of wall and CPU time, the windows, the
+cycles simulated and the jumps, the flat's scar at the validation table's cycle counts
+(:func:`cosim.post.validation.ours_at`: depth, width, area) for each tree with the largest
+relative difference of depth and area, and this tree's time by part (``summary.json``
+``timings_s``). The machine's load average at the start and the end is reported beside it:
+this box is shared, and a loaded machine stretches every number.
 
-Run: ``python benchmarks/bench_validation.py --out docs/benchmarks.md``.
+Run: ``python benchmarks/bench_validation.py --out docs/benchmarks.md [--baseline REF --repeats 3]``.
 """
 
 from __future__ import annotations
 
+import argparse
+import datetime
+import json
 import os
+import statistics
+import tempfile
+from pathlib import Path
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"
+from bench_baseline import ROOT, export, timed_run
+from bench_fmu import machine, write_section
 
-import argparse  # noqa: E402
-import datetime  # noqa: E402
-import tempfile  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-from bench_fmu import machine, write_section  # noqa: E402
-
-from components.wear.build import build_fmu, shipped_laws  # noqa: E402
-from cosim.run import run_scenario  # noqa: E402
-from cosim.scenario import load_scenario  # noqa: E402
+from components.wear.build import build_fmu, shipped_laws
+from cosim.post.validation import load_run, ours_at
 
 SCENARIO = "scenarios/validation/mccoll2004_fretting.toml"
+CYCLES = (1000, 5000, 10000, 18000)  # the validation table's rows (cycle_jump.output_cycles)
+MEASURES = ("depth_um", "width_mm", "area_mm2")
 
 
-def report(summary: dict, load: tuple[float, float]) -> str:
-    t, jumps = summary["timings_s"], summary["cycle_jump"]
-    parts = [(k, v) for k, v in t.items()]
+def measured(tree: Path, out: Path) -> dict:
+    """One timed run of the case by ``tree``'s code into ``out``: its times, summary and the
+    flat's scar measures at :data:`CYCLES`."""
+    result = timed_run(tree, out, SCENARIO, [])
+    data = load_run(out)
+    return {**result, "summary": json.loads((out / "summary.json").read_text()),
+            "scar": {n: ours_at(data, n) for n in CYCLES}}
+
+
+def runs_of(trees: dict[str, Path], repeats: int, tmp: Path) -> dict[str, list[dict]]:
+    """``repeats`` timed runs per tree, alternating, after one warm-up run each."""
+    runs: dict[str, list[dict]] = {name: [] for name in trees}
+    for i in range(repeats + 1 if len(trees) > 1 else repeats):
+        for k, (name, tree) in enumerate(trees.items()):
+            result = measured(tree, tmp / f"run-{k}-{i}")
+            if i or len(trees) == 1:
+                runs[name].append(result)
+    return runs
+
+
+def report(runs: dict[str, list[dict]], load: tuple[float, float]) -> str:
+    """The section of docs/benchmarks.md: times per tree, the scar per tree, parts of the first."""
+    med = {name: {k: statistics.median(r[k] for r in rows) for k in ("wall_s", "cpu_s")}
+           for name, rows in runs.items()}
     lines = [
-        "## McColl 2004 validation case (`benchmarks/bench_validation.py`)",
-        "",
-        f"Measured {datetime.date.today().isoformat()} on {machine()}, one BLAS thread, load "
-        f"average {load[0]:.1f} at the start and {load[1]:.1f} at the end (2 cores; above 2 the "
-        "machine was shared and the times are stretched by it).",
-        "",
-        f"`{SCENARIO}` (18,000 cycles): **{summary['wall_time_s']:.0f} s** (target <= 300 s on "
-        f"one core; the published models: 4.7 h and 5.7 h). {summary['windows']} windows, "
-        f"{summary['iterations_mean']:.2f} coupling iterations each, {jumps['cycles_simulated']} "
-        f"cycles simulated for {jumps['cycles_reached']} reached, {jumps['jumps']} jumps "
-        f"({jumps['rejected']} rejected and redone), longest block {jumps['delta_N_max']} cycles, "
-        f"{summary['reassemblies']} re-assemblies.",
-        "",
-        "| part | time (s) |",
-        "|---|---:|",
-        *(f"| `{name}` | {value:.1f} |" for name, value in parts),
-        "",
-    ]
+        "## McColl 2004 validation case (`benchmarks/bench_validation.py`)", "",
+        f"Measured {datetime.date.today().isoformat()} on {machine()}, one BLAS thread, every run "
+        f"in a fresh process, load average {load[0]:.1f} at the start and {load[1]:.1f} at the "
+        "end (2 cores; above 2 the machine was shared and the times are stretched by it).", "",
+        f"`{SCENARIO}` (18,000 cycles; target <= 60 s on one core, issue 19; the published "
+        "models: 4.7 h and 5.7 h)" + (", the trees alternating after one warm-up run each"
+                                      if len(runs) > 1 else "") + ":", "",
+        "| tree | wall, median (s) | CPU, median (s) | wall, each run (s) | windows | "
+        "iterations / window | cycles simulated / reached | jumps (rejected) | re-assemblies |",
+        "|---|---:|---:|---|---:|---:|---|---|---:|"]
+    for name, rows in runs.items():
+        s = rows[0]["summary"]
+        j = s["cycle_jump"]
+        lines.append(f"| {name} | {med[name]['wall_s']:.1f} | {med[name]['cpu_s']:.1f} | "
+                     + ", ".join(f"{r['wall_s']:.1f}" for r in rows)
+                     + f" | {s['windows']} | {s['iterations_mean']:.3f} | "
+                       f"{j['cycles_simulated']} / {j['cycles_reached']} | {j['jumps']} "
+                       f"({j['rejected']}) | {s['reassemblies']} |")
+    if len(runs) > 1:
+        (now, new), (then, old) = runs.items()
+        lines += ["", f"Ratio {now} / {then}: wall **{med[now]['wall_s'] / med[then]['wall_s']:.3f}**, "
+                  f"CPU **{med[now]['cpu_s'] / med[then]['cpu_s']:.3f}**."]
+    lines += ["", "The flat's scar (the validation table, docs/validation.md; all digits kept):", "",
+              "| cycles | tree | depth (um) | width (mm) | area (mm^2) |", "|---:|---|---:|---:|---:|"]
+    for n in CYCLES:
+        for name, rows in runs.items():
+            m = rows[0]["scar"][n]
+            lines.append(f"| {n:,} | {name} | {m['depth_um']!r} | {m['width_mm']!r} | "
+                         f"{m['area_mm2']!r} |")
+    if len(runs) > 1:
+        (a, *_), (b, *_) = (rows for rows in runs.values())
+        worst = max(abs(a["scar"][n][k] / b["scar"][n][k] - 1) for n in CYCLES
+                    for k in ("depth_um", "area_mm2"))
+        lines += ["", f"Largest relative difference of depth and area between the trees: "
+                  f"**{worst:.1e}**."]
+    first, rows = next(iter(runs.items()))
+    parts = list(rows[0]["timings_s"])
+    lines += ["", f"Wall time by part, {first} (s, medians of `summary.json` `timings_s`):", "",
+              "| part | time (s) |", "|---|---:|",
+              *(f"| `{k}` | {statistics.median(r['timings_s'][k] for r in rows if k in r['timings_s']):.1f} |"
+                for k in parts), ""]
     return "\n".join(lines)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=None, help="Markdown file to update")
+    ap.add_argument("--baseline", default=None, help="git commit to compare with (optional)")
+    ap.add_argument("--repeats", type=int, default=1, help="timed runs per tree (default 1)")
     args = ap.parse_args()
     for law in shipped_laws():
         build_fmu(law)
     start = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as folder:
-        summary = run_scenario(load_scenario(SCENARIO), Path(folder))
-    text = report(summary, (start, os.getloadavg()[0]))
+        tmp = Path(folder)
+        trees = {"this tree": ROOT}
+        if args.baseline:
+            trees[f"baseline {args.baseline}"] = export(args.baseline, tmp)
+        runs = runs_of(trees, args.repeats, tmp)
+    text = report(runs, (start, os.getloadavg()[0]))
     print(text)
     if args.out:
         write_section(args.out, text)

@@ -10,6 +10,8 @@ N, DOFs, contact nodes n_c per body. The peak memory (bytes) of a run with the f
       + 8 x 2 x n_free x block                               condensation back-solves
       + min(budget, 8 n_c N)                                 thermal-to-contact operator
 
+plus, with Coulomb friction, the interface operators kept per sliding offset
+(``OPERATOR_CACHE_BYTES`` of :mod:`components.structural.fe`, their budget),
 with d the dimension and ``block`` n_c in 2D (all unit loads at once) and 128 in 3D
 (:attr:`components.discretisation.space.Space.condense_block`). The reduced kinds (``winkler``,
 ``semi-infinite``) factor nothing and hold vectors of n_c only. The constants BASE and FILL_d
@@ -31,6 +33,7 @@ from components.bodies.domain import in_plane_scene
 from components.bodies.geometry import contact_zone
 from components.bodies.kinematics import normal_load_from_scenario
 from components.bodies.materials import Material, effective_modulus
+from components.structural.fe import OPERATOR_CACHE_BYTES
 
 LIMIT_ENV = "TRIBOSIM_MEMORY_LIMIT_GB"
 LIMIT_FRACTION = 0.8  # of the physical memory, where TRIBOSIM_MEMORY_LIMIT_GB is not set
@@ -170,7 +173,9 @@ def _body_bytes(b: Body, v: dict[str, Any]) -> float:
 def estimate(v: dict[str, Any]) -> Estimate:
     """The estimated peak memory of a run of the checked scenario ``v`` (dotted key -> value)."""
     bodies = body_sizes(v)
-    return Estimate(BASE_BYTES + sum(_body_bytes(b, v) for b in bodies.values()), bodies)
+    kept = (OPERATOR_CACHE_BYTES if v["components.structural"] == "fe"
+            and v.get("friction.model") == "coulomb" else 0.0)
+    return Estimate(BASE_BYTES + kept + sum(_body_bytes(b, v) for b in bodies.values()), bodies)
 
 
 def memory_checks(v: dict[str, Any]) -> list[str]:
