@@ -36,7 +36,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as la
+from scipy.linalg import lapack
 
 OPEN, STICK, SLIP_POS, SLIP_NEG = 0, 1, 2, 3
 FRESH_STICK = 4  # in a factorisation's key: a fresh node that sticks (its row is tau_i = 0)
@@ -75,7 +75,7 @@ class InterfaceOperator:
 class LinearSystem:
     """The linear equations of fixed node states, factorised: the contact nodes ``C``, the
     sticking nodes with a tangential spring ``S`` and their rows, the LU factors
-    (:func:`scipy.linalg.lu_factor`) and the force row's scale (m, the mean contact weight)."""
+    (LAPACK ``dgetrf``) and the force row's scale (m, the mean contact weight)."""
 
     C: np.ndarray
     S: np.ndarray
@@ -211,9 +211,9 @@ class StickSlip:
         for code, sign in ((SLIP_POS, 1.0), (SLIP_NEG, -1.0)):
             K = np.flatnonzero(state == code)
             J[n + pos[K], pos[K]] = -sign * self.mu
-        lu, piv = la.lu_factor(J, check_finite=False)
-        if np.any(np.diag(lu) == 0.0):
-            raise np.linalg.LinAlgError("Singular matrix")
+        lu, piv, info = lapack.dgetrf(J)  # what scipy.linalg.lu_factor calls
+        if info:
+            raise np.linalg.LinAlgError(f"Singular matrix (LAPACK dgetrf info = {info})")
         return LinearSystem(C, S, s_rows, lu, piv, scale)
 
     def solve_states(self, state: np.ndarray, Y: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -231,7 +231,7 @@ class StickSlip:
         else:
             r[:n] -= self.eps_n * Y
         r[system.s_rows] = -self.eps_t * (self.gt0[S] - self.g_pl[S])
-        full = la.lu_solve((system.lu, system.piv), r, check_finite=False)
+        full, _ = lapack.dgetrs(system.lu, system.piv, r)  # scipy.linalg.lu_solve's call
         p[C], tau[C] = full[:n], full[n:2 * n]
         if force:
             Y = full[2 * n] / self.eps_n
