@@ -92,10 +92,10 @@ class WearFront(NativeComponent):
 
     def do_step(self, t: float, dt: float) -> None:
         for body, a in self.ale.items():
-            before = a.assembled_coords
             a.set_inputs({"h": self._in[f"h_{body}"]})
-            a.do_step(t, dt)
+            a.do_step(t, dt)  # keeps the assembled coordinates until mark_assembled
             if a.needs_reassembly():
+                before = a.assembled_coords
                 coords = a.coords  # checked, and re-meshed where its quality had fallen
                 if self.thermal is not None:  # the next step carries T along the jump
                     self.thermal.move_mesh(body, coords, coords - before)
