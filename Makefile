@@ -54,7 +54,7 @@ studies: fmus
 	$(BIN)/tribosim study stiffness scenarios/reference.toml --out results/studies/stiffness
 	$(BIN)/tribosim study docs results/studies/convergence --out results/studies/stiffness
 
-# Validation against the McColl 2004 fretting experiment (about 30 s on one quiet core):
+# Validation against the McColl 2004 fretting experiment (about 25 s on one quiet core):
 # runs scenarios/validation/mccoll2004_fretting.toml, writes docs/validation.md and its figures.
 validation: fmus
 	$(BIN)/tribosim run scenarios/validation/mccoll2004_fretting.toml --out results/validation/mccoll2004 --quiet --overwrite
