@@ -194,10 +194,7 @@ def contour_figures(h5_path: Path, out: Path) -> list[Path]:
                       max(scale * s[2][b][key][shown[b][i]].max() for i, s in enumerate(snaps)))
                   for b in BODIES}  # over what is shown, shared by all times
         n = len(snaps)
-        panel = min(4.0, 6.5 * depth / half) + 0.5  # in: equal scales on about 6.5 in of width
-        fig, axes = plt.subplots(n, 1, figsize=(11, 0.9 + panel * n), squeeze=False,
-                                 sharex=True, layout="constrained")
-        axes = axes[:, 0]
+        fig, axes = _panel_column(plt, n, half / depth)
         mappable = {}
         for ax, (t, X, data) in zip(axes, snaps):
             for body in BODIES:
@@ -226,12 +223,36 @@ def contour_figures(h5_path: Path, out: Path) -> list[Path]:
                             f"mm, |y| ≤ {1e3 * depth:.3g} mm"
                             + (", glass strip dashed" if glass is not None else ""))
         fig.suptitle(f"Contours of {quantity} — {title}")
-        for body in BODIES[::-1]:  # the slider's bar next to the panels
-            bar = fig.colorbar(mappable[body], ax=list(axes), fraction=0.04, aspect=35, pad=0.01)
+        low, high = axes[-1].get_position(), axes[0].get_position()
+        for i, body in enumerate(BODIES):  # the slider's bar next to the panels
+            x = low.x1 + (BAR_GAP + i * BAR_SPACE) / fig.get_figwidth()
+            bar = fig.colorbar(mappable[body], cax=fig.add_axes(
+                (x, low.y0, BAR_GAP / fig.get_figwidth(), high.y1 - low.y0)))
             bar.set_label(f"{body}: {quantity} ({unit})")
             bar.formatter.set_useOffset(False)  # plain values, no "1e-5+2.9315e2"
-        paths.append(save(fig, out / name))
+        paths.append(save(fig, out / name, tight=False))
     return paths
+
+
+BAR_GAP, BAR_SPACE = 0.15, 1.2  # in: a colour bar's gap (and width), the room of bar + label
+
+
+def _panel_column(plt, n: int, aspect: float):
+    """A figure of ``n`` panels of width/height ``aspect`` stacked on one x axis, laid out by
+    hand (a layout engine would cost about 0.6 s a figure): at most 4 in high, about 6.5 in
+    wide, room for a title above each, the suptitle, the x label and two colour bars."""
+    h = min(4.0, 6.5 / aspect)  # in
+    w, left, title, top, bottom = h * aspect, 0.8, 0.35, 0.5, 0.6
+    W, H = left + w + 2 * BAR_SPACE + 0.2, top + n * (h + title) + bottom
+    fig = plt.figure(figsize=(W, H))
+    axes = []
+    for i in range(n):
+        y = H - top - (i + 1) * (h + title)
+        axes.append(fig.add_axes((left / W, y / H, w / W, h / H),
+                                 sharex=axes[0] if axes else None))
+        if i < n - 1:
+            axes[-1].tick_params(labelbottom=False)
+    return fig, axes
 
 
 def _placed(snap, body: str) -> np.ndarray:

@@ -15,18 +15,19 @@ def pyplot():
     return plt
 
 
-def save(fig, path: Path, dpi: int = 120, crop: bool = False) -> Path:
+def save(fig, path: Path, dpi: int = 120, crop: bool = False, tight: bool = True) -> Path:
     """Write ``fig`` as a PNG at ``path`` (folders made), ``dpi`` dots per inch, and close it.
 
     Without ``crop`` the figure is first laid out tightly (``tight_layout``), unless it has a
-    layout engine of its own (e.g. ``layout="constrained"``); with ``crop`` the image is cut to
-    what is drawn (``bbox_inches="tight"``) and the layout is left as it is. Returns ``path``."""
+    layout engine of its own (e.g. ``layout="constrained"``) or was laid out by hand (``tight``
+    false); with ``crop`` the image is cut to what is drawn (``bbox_inches="tight"``) and the
+    layout is left as it is. Returns ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     if crop:
         fig.savefig(path, dpi=dpi, bbox_inches="tight")
     else:
-        if fig.get_layout_engine() is None:
+        if tight and fig.get_layout_engine() is None:
             fig.tight_layout()
         fig.savefig(path, dpi=dpi)
     pyplot().close(fig)
