@@ -27,7 +27,7 @@ then costs one back-solve per body for the thermal load and a small dense
 semi-smooth Newton solve for ``p``. Displacement and von Mises fields are
 reconstructed only on request (:meth:`StructuralComponent.fields`).
 
-Units: m, Pa, N/m (forces per unit depth in 2D; N, totals of the half model, in 3D), K, s.
+Units: m, Pa, N/m (forces per unit depth in 2D; in 3D N, the modelled body's totals), K, s.
 """
 
 from __future__ import annotations
@@ -390,7 +390,7 @@ class StructuralComponent(ContactStepping):
     ``alpha_f``, ``a_s``, ``form``). penalty_factor: ``eps_N = penalty_factor E* / l_e``.
     v_reg: regularisation speed (m/s) of the friction direction at V = 0.
     crown_radius: radius (m) of a cylindrical slider surface (initial gap ``x^2/(2R)``), None = flat.
-    normal_load: if given (a constant in N/m, in 3D N of the half model, or a callable of t
+    normal_load: if given (a constant in N/m, in 3D N of the modelled body, or a callable of t
     such as :class:`components.bodies.kinematics.NormalLoad`), the vertical offset Y is solved for so
     that the contact force is this load at every step (force control) instead of following
     ``kinematics.Y``.
@@ -405,7 +405,7 @@ class StructuralComponent(ContactStepping):
     side_faces (3D): ``"free"`` (the paper's half model) or ``"plane-strain"`` (``u_z = 0`` on the
     outer z faces too). solver_method (3D): ``auto`` | ``pardiso`` | ``superlu``; 2D always
     factorises with SuperLU. The space (:mod:`components.discretisation.space`) is the meshes': in 3D the
-    forces are those of the half model (N).
+    forces are those of the modelled body, half or full (N).
     """
 
     role, kind = "structural", "fe"

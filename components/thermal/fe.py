@@ -47,7 +47,7 @@ boundary that leaks unaccounted or a wrong solve breaks it. It takes every term 
 the step was solved on: the heat that a re-assembly on the worn mesh removes with the worn layer
 shows as a step in :meth:`stored_heat`, not in the balance.
 
-Units: T in K, q in W/m^2, heat rates per unit depth in W/m (2D; in 3D the half model's totals
+Units: T in K, q in W/m^2, heat rates per unit depth in W/m (2D; in 3D the modelled body's totals
 in W, stored heat in J). Operators are factorised by SuperLU in 2D and by ``solver.sparse``
 in 3D (PARDISO by default).
 """
@@ -310,7 +310,7 @@ class ThermalComponent(NativeComponent):
     mesh (the rotating body of a continuous motion, :mod:`components.thermal.advection`; a body
     not named is at rest).
     solver_method (3D): ``auto`` | ``pardiso`` | ``superlu``; 2D always factorises with
-    SuperLU. In 3D the heat rates are the half model's (W).
+    SuperLU. In 3D the heat rates are the modelled body's totals (W).
     """
 
     role, kind = "thermal", "fe"

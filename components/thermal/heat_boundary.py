@@ -11,7 +11,7 @@ Every face of a body is insulated unless a scenario key says otherwise:
 Faces are named as the meshes of both dimensions name them
 (:func:`components.bodies.geometry.build_meshes`, :func:`components.bodies.solid_geometry.build_meshes_3d`):
 ``top`` (slider, the face away from the contact), ``bottom`` (base, likewise), ``left``
-(x = -L/2), ``right`` (x = +L/2), and in 3D ``side`` (the outer z face of the half model). The contact face is heated by friction, and the 3D
+(x = -L/2), ``right`` (x = +L/2), and in 3D ``side`` (the outer z face, both of them in the full model). The contact face is heated by friction, and the 3D
 symmetry plane z = 0 is insulated by symmetry: neither takes a condition.
 
 In the discrete form (linear elements) the convection adds ``H_ij = integral over the faces of h
