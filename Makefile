@@ -89,9 +89,11 @@ bench: fmus
 	$(BIN)/python benchmarks/bench_baseline.py --baseline $(BASELINE) --case 2d --out docs/benchmarks.md
 	$(BIN)/python benchmarks/bench_baseline.py --baseline $(BASELINE) --case 3d --out docs/benchmarks.md
 
-# 3D costs: three levels with the growth exponent, the sparse solvers, one full run (~30 min).
+# 3D costs: three levels with the growth exponent, the sparse solvers, one full run, and what
+# second order buys on the default level (~36 min).
 bench-3d: fmus
 	$(BIN)/python benchmarks/bench_3d.py --out docs/benchmarks.md --solvers 1.5 --pardiso-at 2 --full
+	$(BIN)/python benchmarks/bench_order3d.py --out docs/benchmarks.md
 
 clean:
 	rm -rf build results
