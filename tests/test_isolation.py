@@ -161,9 +161,10 @@ def test_the_fmu_watchdog_ends_a_hang_while_the_fmus_are_made(tmp_path, faulty):
 
 def test_ctrl_c_stops_a_batch_cleanly_and_writes_the_table(tmp_path):
     """Ctrl-C (SIGINT to the batch's process group, as a terminal sends it) once the first of
-    three members is done: exit 130 without a traceback; the table has the finished run, the
-    running one interrupted with a checkpoint (or failed as interrupted if the signal came
-    before it took SIGINT over), and the last one not run."""
+    three members is done and the second has claimed its folder (before that, the signal could
+    find the second not started: the flake this test had): exit 130 without a traceback; the
+    table has the finished run, the running one interrupted with a checkpoint (or failed as
+    interrupted if the signal came before it took SIGINT over), and the last one not run."""
     from cosim.batch import NOT_RUN
 
     batch = tmp_path / "batch.toml"
@@ -177,8 +178,10 @@ def test_ctrl_c_stops_a_batch_cleanly_and_writes_the_table(tmp_path):
     child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              cwd=Path(__file__).resolve().parent.parent, start_new_session=True)
     first = out / "glass-frequency0.3" / "summary.json"
+    second = out / "glass-frequency0.4" / ".tribosim.lock"  # its run has claimed the folder
     deadline = time.monotonic() + 120
-    while not first.exists() and child.poll() is None and time.monotonic() < deadline:
+    while (not (first.exists() and second.exists()) and child.poll() is None
+           and time.monotonic() < deadline):
         time.sleep(0.02)
     os.killpg(child.pid, signal.SIGINT)
     stdout, stderr = child.communicate(timeout=120)
