@@ -40,17 +40,16 @@ import h5py
 import numpy as np
 
 from components.bodies.geometry import hertz_half_width
-from components.bodies.materials import AL6061_T6, C18100, effective_modulus
+from components.bodies.materials import effective_modulus
 from components.wear.build import build_fmu, shipped_laws
+from cosim.post.results_file import stored_scenario
 from cosim.post.validation import load_run, ours_at
+from cosim.scene import material
 
 SCENARIO = "scenarios/validation/mccoll2004_fretting.toml"
 CYCLES = (1000, 5000, 10000, 18000)  # the validation table's rows (cycle_jump.output_cycles)
 MEASURES = ("depth_um", "width_mm", "area_mm2")
 RING_SCENARIO = "scenarios/tribometer/block_on_ring_long.toml"
-RING_RADIUS, RING_LOAD = 20e-3, 5e4  # m, N/m: block_on_ring.toml's ring and its load
-#: m: the Hertz half-width of the ring on the block (Al 6061-T6 on UNS C18100), 0.161 mm
-HERTZ_B = hertz_half_width(RING_LOAD, RING_RADIUS, effective_modulus(AL6061_T6, C18100))
 
 
 def measured(tree: Path, out: Path) -> dict:
@@ -75,18 +74,24 @@ def runs_of(trees: dict[str, Path], repeats: int, tmp: Path) -> dict[str, list[d
 
 def scar(folder: Path, summary: dict) -> list[str]:
     """The block's scar of a block-on-ring run in ``folder``: depth, width (deeper than 1 % of
-    the depth) in m and in Hertz half-widths, its worn area against the revolutions times the
-    first revolution's (Archard: k P' s each) and the width against the conformal circle's
-    (12 R A)^(1/3) (R = 20 mm)."""
+    the depth) in m and in Hertz half-widths b (the ring's radius R, load and materials read
+    from the run's stored scenario), its worn area against the revolutions times the first
+    revolution's (Archard: k P' s each) and the width against the conformal circle's
+    (12 R A)^(1/3)."""
     with h5py.File(folder / "results.h5") as f:
         x, h = f["interface/base/x"][:], f["interface/base/h"][-1]
         t, worn = f["windows/t"][:], f["global/worn_base"][:]
-        first = worn[np.searchsorted(t, 1.0 + summary["cycle_jump"]["period_s"] - 1e-9)]
+        sc = stored_scenario(f)
+    R, load = sc["geometry"]["cylinder_radius"], sc["loading"]["normal"]["force"]
+    b = hertz_half_width(load, R, effective_modulus(*(material(sc["materials"][body])
+                                                      for body in ("slider", "base"))))
+    first = worn[np.searchsorted(t, sc["loading"]["t_slide"] + summary["cycle_jump"]["period_s"]
+                                 - 1e-9)]
     width = float(np.ptp(x[h > 0.01 * h.max()]))
-    circle = (12 * RING_RADIUS * worn[-1]) ** (1 / 3)
+    circle = (12 * R * worn[-1]) ** (1 / 3)
     n = summary["cycles_reached"]
     return [f"Scar: depth {1e6 * h.max():.1f} um, width {1e3 * width:.2f} mm = "
-            f"{width / HERTZ_B:.0f} Hertz half-widths b = {1e3 * HERTZ_B:.3f} mm (the conformal "
+            f"{width / b:.0f} Hertz half-widths b = {1e3 * b:.3f} mm (the conformal "
             f"circle of its area: {1e3 * circle:.2f} mm); worn area {worn[-1]:.4g} m^2/m = "
             f"{worn[-1] / (n * first):.6f} x the revolutions times the first revolution's.", ""]
 
