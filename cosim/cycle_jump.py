@@ -91,7 +91,7 @@ import numpy as np
 
 from components.keys import POSITIVE, Key
 from components.bodies.kinematics import kinematics_from_scenario, track_average, track_volume
-from components.discretisation.interface import InterfaceMap
+from components.discretisation.interface import ContactGrid, InterfaceMap
 from components.discretisation.space import space_of, tangential_coordinates
 
 THERMAL_DRIFT_LIMIT = 0.01  # change of the peak temperature per cycle / its rise above T0 (1)
@@ -215,12 +215,14 @@ class CycleJumps:
         self.weights = self._field_weights()
         #: a rotating base (a disc) under a conformally worn pin: the map of the pin's contact
         #: nodes onto the disc's, which spreads the pin's jumped wear over the disc's lines
+        #: (linear whatever contact.interface_map: its weights are >= 0, so no line of the disc
+        #: takes a negative share of the wear; the map is fixed, so no kink in time arises)
         self.to_disc = None
         if "h_slider" in self.conformal and len(self.fields) > 1:
             space = space_of(scene.meshes["slider"])
             along = [tangential_coordinates(space, scene.structural.contact_coordinates(b))
                      for b in ("base", "slider")]
-            self.to_disc = InterfaceMap(*along, 0.0)
+            self.to_disc = InterfaceMap(ContactGrid(along[0], "linear"), along[1], 0.0)
         self.slider_weights = scene.contact_weights("slider")
         self.cycles, self.simulated, self.rejected = 0, 0, 0
         self.lengths: list[int] = []

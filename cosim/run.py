@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from components.fmi.watchdog import watch
+from components.discretisation.interface import scene_map_form
 from components.bodies.kinematics import end_time, kinematics_from_scenario
 
 from . import validity
@@ -318,6 +319,7 @@ def summarize(scene, master, recorder, error, end=None, jumps: dict | None = Non
         "validity": checks,
         "travel_guard": scene.travel_guard,
         "wear_inputs": {name: c.input_form for name, c in scene.wear.items()},
+        "interface_map": scene_map_form(scene.scenario.get),
         **wear_error_summary(scene, recorder.path, master.settings.tick),
     }
 

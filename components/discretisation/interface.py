@@ -4,8 +4,30 @@ The slider's contact node at tangential position ``(x, ...)`` (its own frame, m)
 base's contact surface at ``(x + X, ...)``: the other tangential coordinate (z in 3D) is the
 same in both frames. The base's contact nodes form a tensor grid over the tangential axes
 (:class:`ContactGrid`: one axis, x, in 2D; two, x and z, in 3D), and ``P`` interpolates base
-nodal values at the slider's points with the grid's linear (one axis) or bilinear (two axes)
-shape functions:
+nodal values at the slider's points, as a tensor product of one stencil per axis
+(``contact.interface_map``, :data:`MAP_FORMS`, :func:`map_form`):
+
+- ``"linear"`` (what the schema's ``"auto"`` gives point and line contacts, the flat pin and
+  Coulomb stick-slip: :func:`map_form`): the grid's linear (one axis) or bilinear (two axes)
+  shape functions, the base FE surface itself, exact at the nodes. The weights have a kink in X
+  where a slider node passes a base node, so the base's wear inputs, its frictional heat and
+  the gap under the slider have a kink in time there: a local error O(Δt^2) per window holding
+  one, with a constant that changes irregularly with Δt (docs/accuracy.md section 2).
+- ``"averaged"`` (``"auto"`` for the flat and rounded sliders under Stribeck friction, the
+  paper's scenes): along x, the sliding axis, the linear interpolant averaged over a window as
+  wide as the grid's smallest cell, centred on the point (narrowed within half a cell of the
+  grid's end lines and of the lines where the base's surface material changes, the glass
+  strip's edges, which it then does not cross: :func:`material_breaks`); across (z), linear. The weights vary with X(t) with a
+  continuous derivative (the average of a continuous function over a sliding window): no kink.
+  They are >= 0 and linear fields are exact; a smooth field is smoothed by f'' h^2 / 8 on a
+  uniform grid (h the cell), the linear interpolation's own largest error.
+
+No map is >= 0, exact at the nodes, exact for linear fields and C1 at once (docs/design.md
+section 2); a C1 cubic Hermite map (exact at the nodes, negative weights) was tried and
+rejected: the wear laws clip the negative loads it gives base nodes outside the contact, and the
+base wore 2.8 % more than the slider's p v drives in partial slip.
+
+For either form:
 
 - consistent (fields: temperature, recession, displacement): ``f_s = P f_b``;
 - conservative (nodal forces, nodal heat rates): ``F_b = P^T F_s``.
@@ -17,11 +39,45 @@ Every row of ``P`` sums to one, so the conservative map keeps totals to round-of
 from __future__ import annotations
 
 import functools
+import itertools
 
 import numpy as np
 import scipy.sparse as sp
 
+from ..keys import Key
+
 AXIS_NAMES = ("x", "z")  # the tangential axes, in the order of the coordinates' columns
+#: the forms of the map (module docstring)
+MAP_FORMS = ("linear", "averaged")
+#: the slider shapes (``geometry.slider_shape``) whose contact spans the slider, many elements
+#: wide: ``"auto"`` averages there (:func:`map_form`)
+SPREAD_SHAPES = ("flat", "rounded")
+MAP_KEY = Key("contact.interface_map", str, "auto", "",
+              "how base nodal values are interpolated at the slider's contact nodes (and loads "
+              "spread back) along the sliding axis x: 'averaged' (the linear interpolant averaged "
+              "over one smallest cell: C1 in X, so no kink in time when nodes pass each other; "
+              "weights >= 0), 'linear' (the base FE surface's shape functions, exact at the "
+              "nodes) or 'auto' (averaged for the flat and rounded sliders under Stribeck "
+              "friction, linear for the point and line contacts, the flat pin and Coulomb "
+              "stick-slip); linear across z", choices=("auto", *MAP_FORMS))
+
+
+def map_form(choice: str, slider_shape: str, friction_model: str) -> str:
+    """The form ``contact.interface_map = choice`` stands for: ``"auto"`` is ``"averaged"`` for
+    the sliders of :data:`SPREAD_SHAPES` under Stribeck friction (sliding over many node
+    spacings, where the linear map's kinks cost the scheme its second order in Δt) and
+    ``"linear"`` otherwise (a contact a few elements wide needs the nodes exact: Hertz's peak
+    pressure; Coulomb stick needs a slider node over its base node to read that node)."""
+    if choice != "auto":
+        return choice
+    return "averaged" if slider_shape in SPREAD_SHAPES and friction_model != "coulomb" else "linear"
+
+
+def scene_map_form(get) -> str:
+    """:func:`map_form` of the scenario whose key getter is ``get`` (``contact.interface_map``,
+    ``geometry.slider_shape``, ``friction.model``)."""
+    return map_form(get("contact.interface_map"), get("geometry.slider_shape"),
+                    get("friction.model"))
 
 
 def _tangential(coordinates: np.ndarray) -> np.ndarray:
@@ -33,9 +89,13 @@ def _tangential(coordinates: np.ndarray) -> np.ndarray:
 class ContactGrid:
     """The base's contact nodes as a tensor grid: the sorted grid lines (m) of each tangential
     axis and the node at each grid point. base: (nb,) x positions (2D) or (nb, 2) positions
-    (x, z) (3D) of the base's contact nodes, in any order."""
+    (x, z) (3D) of the base's contact nodes, in any order; form: the interpolation of the maps
+    on it (:data:`MAP_FORMS`)."""
 
-    def __init__(self, base: np.ndarray):
+    def __init__(self, base: np.ndarray, form: str = "linear"):
+        if form not in MAP_FORMS:
+            raise ValueError(f"contact.interface_map = {form!r} is not one of {MAP_FORMS}")
+        self.form = form
         base = _tangential(base)
         self.tol = 1e-9 * float(sum(np.ptp(base[:, k]) for k in range(base.shape[1])))
         found = [_lines(base[:, k], self.tol) for k in range(base.shape[1])]
@@ -46,6 +106,14 @@ class ContactGrid:
             raise ValueError("base contact nodes do not form a tensor grid over "
                              f"{', '.join(AXIS_NAMES[:base.shape[1]])} (a node repeated or "
                              "missing)")
+        #: the x lines (m) an averaging window does not cross: the grid's ends and the lines
+        #: where the base's surface material changes (:meth:`break_at`)
+        self.stops = self.lines[0][[0, -1]]
+
+    def break_at(self, lines: np.ndarray) -> None:
+        """Make the x grid ``lines`` (m) stops of the averaged form's window, as the grid's ends
+        are (:func:`material_breaks`)."""
+        self.stops = np.unique(np.concatenate([self.lines[0][[0, -1]], np.asarray(lines, float)]))
 
     def cells(self, points: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Grid cell index (per axis) and position in it (0..1, per axis) of every point
@@ -67,15 +135,50 @@ def _lines(values: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     return lines, index
 
 
-# corners of a grid cell, (0, 0), (1, 0), (1, 1), (0, 1) for two axes: a cycle around the cell
-_CORNERS = {1: ((0,), (1,)), 2: ((0, 0), (1, 0), (1, 1), (0, 1))}
+def _linear(lines: np.ndarray, i: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Grid lines (n, 2) and weights (n, 2) of the linear shape functions of cell ``i`` at its
+    local positions ``t`` (0..1)."""
+    return np.stack([i, i + 1], axis=1), np.stack([1.0 - t, t], axis=1)
+
+
+def _averaged(lines: np.ndarray, i: np.ndarray, t: np.ndarray,
+              stops: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Grid lines (n, 3) and weights (n, 3) of the linear interpolant averaged over the window
+    [x - r, x + r] around each point x (cell ``i``, local position ``t``): r is half the grid's
+    smallest cell, or the distance to the nearest of the sorted ``stops`` (m: the grid's end
+    lines, the base's material edges) where that is less (a point on a stop then takes the
+    linear weights). The window spans at most two cells, so three lines carry weight (the third
+    0 where the window stays in one cell)."""
+    last = lines.size - 1
+    x = lines[i] + t * (lines[i + 1] - lines[i])
+    j = np.clip(np.searchsorted(stops, x), 1, stops.size - 1)
+    r = np.minimum(0.5 * np.min(np.diff(lines)), np.minimum(x - stops[j - 1], stops[j] - x))
+    r = np.maximum(r, 0.0)
+    lo, hi = x - r, x + r
+    start = np.clip(np.searchsorted(lines, lo, side="right") - 1, 0, last - 1)
+    weights = np.zeros((x.size, 3))
+    split = np.minimum(hi, lines[start + 1])  # the window's end in its first cell
+    for k, (p, q) in enumerate(((lo, split), (split, hi))):  # its parts in cells start, start+1
+        cell = np.minimum(start + k, last - 1)
+        x0, x1 = lines[cell], lines[cell + 1]
+        h = x1 - x0
+        weights[:, k] += ((x1 - p) ** 2 - (x1 - q) ** 2) / (2.0 * h)
+        weights[:, k + 1] += ((q - x0) ** 2 - (p - x0) ** 2) / (2.0 * h)
+    width = hi - lo
+    with np.errstate(divide="ignore", invalid="ignore"):
+        weights = np.where((width > 0)[:, None], weights / width[:, None], 0.0)
+    at_end = width <= 0  # on an end line: the linear weights of its cell
+    weights[at_end] = np.stack([1.0 - t, t, np.zeros_like(t)], axis=1)[at_end]
+    nodes = np.stack([start, start + 1, np.minimum(start + 2, last)], axis=1)
+    nodes[at_end] = np.stack([i, i + 1, np.minimum(i + 2, last)], axis=1)[at_end]
+    return nodes, weights
 
 
 class InterfaceMap:
-    """Linear (2D) or bilinear (3D) interpolation matrix from the base's contact nodes to the
-    slider's. base: a :class:`ContactGrid`, or the base contact nodes' tangential coordinates
-    to build one from; slider: the slider contact nodes' tangential coordinates (m), (ns,) or
-    (ns, 2); offset: X (m) along x."""
+    """Interpolation matrix from the base's contact nodes to the slider's, in the grid's form
+    (module docstring). base: a :class:`ContactGrid`, or the base contact nodes' tangential
+    coordinates to build one from (default form); slider: the slider contact nodes' tangential
+    coordinates (m), (ns,) or (ns, 2); offset: X (m) along x."""
 
     def __init__(self, base, slider: np.ndarray, offset: float):
         grid = base if isinstance(base, ContactGrid) else ContactGrid(base)
@@ -89,14 +192,17 @@ class InterfaceMap:
                     f"[{lo:.6g}, {hi:.6g}] m, outside the base surface [{lines[0]:.6g}, "
                     f"{lines[-1]:.6g}] m")
         index, local = grid.cells(points)
+        stencils = [_averaged(lines, i, t, grid.stops) if k == 0 and grid.form == "averaged"
+                    else _linear(lines, i, t)
+                    for k, (lines, i, t) in enumerate(zip(grid.lines, index, local))]
         corners, weights = [], []
-        for corner in _CORNERS[len(grid.lines)]:
-            corners.append(grid.node[tuple(i + c for i, c in zip(index, corner))])
-            factors = [t if c else 1.0 - t for t, c in zip(local, corner)]
-            weights.append(functools.reduce(np.multiply, factors))
+        for combo in itertools.product(*(range(w.shape[1]) for _, w in stencils)):
+            corners.append(grid.node[tuple(at[:, c] for (at, _), c in zip(stencils, combo))])
+            weights.append(functools.reduce(np.multiply, [w[:, c] for (_, w), c
+                                                          in zip(stencils, combo)]))
         self.offset, self.n_base = float(offset), int(grid.node.size)
         self.points = points
-        self.corners = np.stack(corners, axis=1)  # (ns, 2 or 4) base nodes around each point
+        self.corners = np.stack(corners, axis=1)  # (ns, stencil) base nodes around each point
         self.weights = np.stack(weights, axis=1)  # their shape-function values
 
     @functools.cached_property
@@ -119,6 +225,26 @@ class InterfaceMap:
         return functools.reduce(np.add, (np.bincount(self.corners[:, k], self.weights[:, k] * F,
                                                      self.n_base)
                                          for k in range(self.corners.shape[1])))
+
+
+def material_breaks(grid: ContactGrid, mesh, materials) -> np.ndarray:
+    """The x lines (m) of ``grid`` on which the material of the base's contact facets changes
+    along x (at any z): the facets of ``mesh``'s ``contact`` boundary (on ``grid``), each with
+    the material of its element (``materials``, one per element of ``mesh``). The averaged map's
+    window stops there (:meth:`ContactGrid.break_at`), so a load the partition split for one
+    material is not spread onto nodes of the other."""
+    facets = mesh.boundaries["contact"]
+    centres = mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T  # (facets, dim)
+    index, _ = grid.cells(_tangential(centres[:, 0] if mesh.p.shape[0] == 2 else
+                                      centres[:, [0, 2]]))
+    kinds: list = []
+    for e in mesh.f2t[0, facets]:
+        if materials[e] not in kinds:
+            kinds.append(materials[e])
+    key = np.full(tuple(lines.size - 1 for lines in grid.lines), -1)
+    key[tuple(index)] = [kinds.index(materials[e]) for e in mesh.f2t[0, facets]]
+    changes = key[1:] != key[:-1]  # between consecutive cells along x
+    return grid.lines[0][1:-1][np.any(changes.reshape(changes.shape[0], -1), axis=1)]
 
 
 def cells_of(grid: ContactGrid, centres: np.ndarray) -> np.ndarray:

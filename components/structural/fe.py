@@ -50,7 +50,8 @@ from ..contract import ComponentError, NativeComponent, Port
 from .moving_block import BASE_FRAME_KEY, TRACK_KEY, ContactSurface, block_mesh, frame_checks
 from .coulomb import InterfaceOperator, StickSlip, StickSlipError, plastic_slip, solve_stick_slip
 from ..discretisation.fe import boundary_weights, contact_nodes, element_materials
-from ..discretisation.interface import ContactGrid, InterfaceMap
+from ..discretisation.interface import (MAP_FORMS, MAP_KEY, ContactGrid, InterfaceMap,
+                                        material_breaks, scene_map_form)
 from ..discretisation.mirror import mirror_nodes
 from ..bodies.kinematics import Kinematics, kinematics_from_scenario, load_function, normal_load_from_scenario
 from ..keys import COEFFICIENT, PENALTY, Key
@@ -110,6 +111,7 @@ CONTACT_KEYS = (
     Key("friction.v_reg", float, 1e-4, "m/s",
         "speed below which the friction direction is regularised (up to 10 m/s)", min=1e-12,
         max=10.0),
+    MAP_KEY,
 )
 
 
@@ -117,7 +119,8 @@ def structural_arguments(ctx: BuildContext) -> dict:
     """Constructor arguments every structural kind takes from the scenario (``from_scenario``):
     meshes, materials, the prescribed kinematics and the normal load under force control
     (``loading.*``, :mod:`components.bodies.kinematics`), friction (``friction.*``),
-    ``contact.penalty_factor``, T0 and whether the thermal strain is on."""
+    ``contact.penalty_factor``, ``contact.interface_map``, T0 and whether the thermal strain is
+    on."""
     g = ctx.scenario.get
     return dict(slider_mesh=ctx.meshes["slider"], base_mesh=ctx.meshes["base"],
                 slider_material=ctx.materials["slider"], base_material=ctx.materials["base"],
@@ -125,7 +128,8 @@ def structural_arguments(ctx: BuildContext) -> dict:
                 normal_load=normal_load_from_scenario(g),
                 friction=friction_laws.law_arguments(g),
                 penalty_factor=g("contact.penalty_factor"), v_reg=g("friction.v_reg"),
-                thermal_strain=ctx.thermal_strain, T0=ctx.T0)
+                interface_map=scene_map_form(g), thermal_strain=ctx.thermal_strain,
+                T0=ctx.T0)
 
 
 def contact_state(t: float, kinematics: "Kinematics", Y: float, p: np.ndarray, gap: np.ndarray,
@@ -439,11 +443,12 @@ class ContactStepping(TwoBodies, NativeComponent):
     def _keep_options(self, kinematics: Kinematics = Kinematics(), friction: Mapping | None = None,
                       penalty_factor: float = 50.0, v_reg: float = 1e-4,
                       crown_radius: float | None = None, normal_load=None,
-                      thermal_strain: bool = True, T0: float = 293.15,
-                      name: str = "structural") -> None:
+                      interface_map: str = "linear", thermal_strain: bool = True,
+                      T0: float = 293.15, name: str = "structural") -> None:
         """Check and keep the options every structural kind takes (:func:`structural_arguments`):
         the prescribed motion, the Stribeck law's keys, the penalty factor, the regularisation
-        speed (m/s), the crown radius (m), the normal load (N/m or N, a function of t), T0 (K)."""
+        speed (m/s), the crown radius (m), the normal load (N/m or N, a function of t), the
+        interface map's form (:data:`components.discretisation.interface.MAP_FORMS`), T0 (K)."""
         for key, value in (("contact.penalty_factor", penalty_factor), ("friction.v_reg", v_reg),
                            ("crown_radius", 1.0 if crown_radius is None else crown_radius)):
             if not value > 0:
@@ -454,6 +459,9 @@ class ContactStepping(TwoBodies, NativeComponent):
         self.normal_load = load_function(normal_load)
         self.thermal_strain, self.T0 = thermal_strain, float(T0)
         self.penalty_factor, self.crown_radius = penalty_factor, crown_radius
+        if interface_map not in MAP_FORMS:
+            raise ValueError(f"contact.interface_map = {interface_map!r} is not one of {MAP_FORMS}")
+        self.interface_form = interface_map
 
     def _contact_ports(self, slider_mesh, base_mesh, slider_material: Material,
                        base_material: Material) -> tuple:
@@ -595,11 +603,14 @@ class StructuralComponent(ContactStepping):
                                                              slider_material, base_material))
         along = {b: tangential_coordinates(self.space, self.contact_coordinates(b))
                  for b in ("slider", "base")}
-        self.slider_tangential, self.base_grid = along["slider"], ContactGrid(along["base"])
+        self.slider_tangential = along["slider"]
+        self.base_grid = ContactGrid(along["base"], self.interface_form)
+        if base_block is None:  # the moving block carries no material edges (frame_checks)
+            self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
         #: the slider-to-block map at offset 0 (None: the base is solved in the lab frame)
         self.block_map = None if base_block is None else InterfaceMap(
-            ContactGrid(tangential_coordinates(self.space, self.base.mesh.p[:, self.base.nodes].T)),
-            self.slider_tangential, 0.0)
+            ContactGrid(tangential_coordinates(self.space, self.base.mesh.p[:, self.base.nodes].T),
+                        self.interface_form), self.slider_tangential, 0.0)
         self._gap_key = self._blocks = None
         self.tangential_penalty = self.penalty * tangential_penalty_factor / self.penalty_factor
         self._operator_key = None

@@ -67,7 +67,8 @@ from .advection import ADVECTION_KEYS, Advection, MaterialFlow, flow_of, mirror_
 from .heat_boundary import BOUNDARY_KEYS, HeatBoundary, boundary_of
 from ..discretisation.fe import (Factorization, boundary_weights, contact_nodes, element_field, element_materials,
                  scalar_basis)
-from ..discretisation.interface import ContactGrid, InterfaceMap, cells_of
+from ..discretisation.interface import (MAP_KEY, ContactGrid, InterfaceMap, cells_of,
+                                        material_breaks, scene_map_form)
 from ..discretisation.solvers import GeneralLUFactorization
 from ..keys import Key
 from ..bodies.kinematics import kinematics_from_scenario
@@ -128,12 +129,13 @@ PARTITION_KEY = Key("partition.law", str, partition_laws.LAWS[0], "",
 
 def thermal_arguments(ctx: BuildContext) -> dict:
     """Constructor arguments every thermal kind takes from the scenario (``from_scenario``):
-    meshes, materials, ``partition.law``, T0, and the nodal field outputs when the structural
-    component takes the thermal strain."""
+    meshes, materials, ``partition.law``, ``contact.interface_map``, T0, and the nodal field
+    outputs when the structural component takes the thermal strain."""
     return dict(slider_mesh=ctx.meshes["slider"], base_mesh=ctx.meshes["base"],
                 slider_material=ctx.materials["slider"], base_material=ctx.materials["base"],
                 base_regions=dict(ctx.base_regions), partition=ctx.scenario.get("partition.law"),
-                T0=ctx.T0, fields=ctx.thermal_strain)
+                interface_map=scene_map_form(ctx.scenario.get), T0=ctx.T0,
+                fields=ctx.thermal_strain)
 
 
 def time_weights(dt: float, dt_prev: float, bdf2: bool) -> tuple[float, float, float]:
@@ -303,7 +305,8 @@ class ThermalComponent(NativeComponent):
     the base is ``base_material``. partition: ``eq21`` | ``blok-jaeger`` | ``effusivity``.
     fields: also output the full nodal fields ``T_slider_field``, ``T_base_field``.
     conditions: body -> its convection and held faces (:class:`HeatBoundary`; a body not named
-    is insulated). restart: t (s) -> whether a step starting at t restarts BDF2 with implicit
+    is insulated). interface_map: the form of the map between the contact nodes
+    (:data:`components.discretisation.interface.MAP_FORMS`). restart: t (s) -> whether a step starting at t restarts BDF2 with implicit
     Euler (default: none but the first). flows: body -> the flow of its material through its
     mesh (the rotating body of a continuous motion, :mod:`components.thermal.advection`; a body
     not named is at rest).
@@ -313,7 +316,7 @@ class ThermalComponent(NativeComponent):
 
     role, kind = "thermal", "fe"
     dimensions = (2, 3)
-    scenario_keys = (PARTITION_KEY, Key("thermal.scheme", str, "bdf2", "",
+    scenario_keys = (PARTITION_KEY, MAP_KEY, Key("thermal.scheme", str, "bdf2", "",
                                         "fe: time integrator of heat conduction", choices=SCHEMES),
                      SOLVER_KEY, *BOUNDARY_KEYS, *ADVECTION_KEYS)
 
@@ -329,7 +332,8 @@ class ThermalComponent(NativeComponent):
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
                  scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
-                 solver_method: str = "auto", name: str = "thermal",
+                 interface_map: str = "linear", solver_method: str = "auto",
+                 name: str = "thermal",
                  conditions: Mapping[str, HeatBoundary] | None = None,
                  restart: Callable[[float], bool] | None = None,
                  flows: Mapping[str, MaterialFlow | None] | None = None):
@@ -347,7 +351,9 @@ class ThermalComponent(NativeComponent):
         along = {b: tangential_coordinates(self.space, mesh.p[:, body.nodes].T)
                  for b, mesh, body in (("slider", slider_mesh, self.slider),
                                        ("base", base_mesh, self.base))}
-        self.slider_tangential, self.base_grid = along["slider"], ContactGrid(along["base"])
+        self.slider_tangential = along["slider"]
+        self.base_grid = ContactGrid(along["base"], interface_map)
+        self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
         surface = self.surface_materials(base_mesh, base_mats)
         self._surface_props = np.array([[m.k, m.diffusivity, m.effusivity] for m in surface]).T
         self._under_key = None

@@ -18,7 +18,7 @@ from scipy.special import erfc
 from . import partition as partition_laws
 from ..contract import ComponentError, NativeComponent
 from ..discretisation.fe import element_materials
-from ..discretisation.interface import InterfaceMap
+from ..discretisation.interface import MAP_KEY, ContactGrid, InterfaceMap, material_breaks
 from ..discretisation.surface import (ReducedBody, facet_under, node_average, reduced_body,
                                       surface_facets)
 from ..bodies.materials import Material
@@ -80,7 +80,7 @@ class SemiInfiniteThermal(NativeComponent):
     one product with the flux history gives every column).
     """
 
-    role, kind, scenario_keys = "thermal", "semi-infinite", (PARTITION_KEY,)
+    role, kind, scenario_keys = "thermal", "semi-infinite", (PARTITION_KEY, MAP_KEY)
     dimensions = (2,)  # columns under contact lines: the plane scene only
 
     @classmethod
@@ -90,7 +90,7 @@ class SemiInfiniteThermal(NativeComponent):
     def __init__(self, slider_mesh, base_mesh, slider_material: Material, base_material: Material,
                  base_regions: Mapping[str, Material] | None = None, partition: str = "eq21",
                  scheme: str = "bdf2", T0: float = 293.15, fields: bool = False,
-                 name: str = "thermal"):
+                 interface_map: str = "linear", name: str = "thermal"):
         check_thermal_options(partition, scheme, T0)
         self.name, self.partition, self.scheme, self.T0 = name, partition, scheme, float(T0)
         self.slider_material = slider_material
@@ -100,6 +100,8 @@ class SemiInfiniteThermal(NativeComponent):
         self._facet_props = np.array([[m.k, m.diffusivity, m.effusivity] for m in facet_mat]).T
         self.slider_x = slider_mesh.p[0, self.slider.nodes]
         self.base_x = base_mesh.p[0, self.base.nodes]
+        self.base_grid = ContactGrid(self.base_x, interface_map)
+        self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
         self.slider_length = float(np.ptp(self.slider_x))
         s = slider_material
         self._e_s, self._kappa_s = s.effusivity, s.diffusivity
@@ -211,7 +213,7 @@ class SemiInfiniteThermal(NativeComponent):
     def _under(self, X: float):
         if self._under_key != X:
             self._under_key = X
-            self._under_value = (InterfaceMap(self.base_x, self.slider_x, X),
+            self._under_value = (InterfaceMap(self.base_grid, self.slider_x, X),
                                  facet_under(self._facet_left, self.slider_x + X))
         return self._under_value
 

@@ -45,7 +45,8 @@ ORDER = ("status", "error", "signal", "windows", "rejected_windows", "iterations
          "reassemblies", "t_end_s", "frequency_Hz", "glass", "normal_control", "motion",
          "cycles_reached", "cycles_simulated", "remeshes", "mesh_quality", "duty_ratio",
          "cycle_jump", "specific_wear_rate_slider_1_per_Pa", "specific_wear_rate_base_1_per_Pa",
-         "warnings", "validity", "travel_guard", "wear_inputs", "wear_error_estimate_m",
+         "warnings", "validity", "travel_guard", "wear_inputs", "interface_map",
+         "wear_error_estimate_m",
          "midpoint_wear_error_estimate_m", "checkpoints", "timings_s",
          "wall_time_s")
 
