@@ -124,10 +124,12 @@ def test_the_full_model_reproduces_the_half_model_on_the_flat_reference(tmp_path
     """Coarse reference_3d (flat slider, displacement control, wear and heat), 2.5 s: the full
     model's midpoint wear of both bodies equals the half model's within 1.5e-8 of its largest
     value (measured 3.6e-9 slider, 5.3e-9 base: the iterations' tolerance, not round-off),
-    midpoint temperatures within 3e-10 K/K (measured 8e-11), the peak contact temperature of
+    midpoint temperatures within 1.5e-9 K/K (measured 5.2e-10 with the scene's averaged interface
+    map, 8e-11 with the linear one), the peak contact temperature of
     every window within 1.5e-9 (measured 4.6e-10), p at the contact
     nodes, mirrored, within 3e-7 of p's peak (measured 8.7e-8), and its total normal force is
-    twice the half model's at the same press within 3e-8 (measured 7.6e-9). The full model's
+    twice the half model's at the same press within 2.5e-7 (measured 7.8e-8 with the averaged
+    map, 7.6e-9 with the linear one). The full model's
     z = 0 is a grid line, so the midpoint is the same node. Planted faults: the mirror dropping
     the line z = 0 moves the midpoint off z = 0 and fails the midpoint wear (9.4e-10 against
     the bound 1.3e-15 m); keeping u_z = 0 on z = 0 in the full model is NOT caught here (the
@@ -146,7 +148,7 @@ def test_the_full_model_reproduces_the_half_model_on_the_flat_reference(tmp_path
         assert half[key][-1] > 0
         assert np.max(np.abs(full[key] - half[key])) < 1.5e-8 * np.abs(half[key]).max(), key
     for key in ("midpoint/T_slider", "midpoint/T_base"):
-        assert np.max(np.abs(full[key] / half[key] - 1)) < 3e-10, key
+        assert np.max(np.abs(full[key] / half[key] - 1)) < 1.5e-9, key
     for key in ("interface/slider/T", "interface/base/T"):  # the peak of each window
         assert np.max(np.abs(full[key].max(axis=1) / half[key].max(axis=1) - 1)) < 1.5e-9, key
     index = mirrored_on_half(half, full)
@@ -155,7 +157,7 @@ def test_the_full_model_reproduces_the_half_model_on_the_flat_reference(tmp_path
     pressed = half["global/normal_force"] > 0
     assert pressed[-1]
     ratio = full["global/normal_force"][pressed] / half["global/normal_force"][pressed]
-    assert np.max(np.abs(ratio / 2 - 1)) < 3e-8
+    assert np.max(np.abs(ratio / 2 - 1)) < 2.5e-7
 
 
 def test_force_control_on_the_full_sphere_carries_the_machines_load(tmp_path):

@@ -161,7 +161,8 @@ def test_a_3d_run_re_meshes_and_wears_on_as_without(tmp_path):
     0.82): the re-meshed run re-meshes (measured 2) and ends at quality >= 0.9 (0.907), its ALE
     audit holds to round-off (2e-16, asserted 1e-12), and its wear goes on as the unre-meshed
     run's: the recessions at every common window end (windows end on the reversals; the runs
-    reject different windows: 70 and 72) within 5.5e-3 of the deepest (measured 8.5e-4 slider,
+    reject different windows: 70 and 72 with the linear interface map; 55 common window ends
+    with the scene's averaged one, asserted >= 45) within 5.5e-3 of the deepest (measured 8.5e-4 slider,
     1.8e-3 base: the moved interior changes the elastic solution), the worn volumes within 4e-4
     (base, 1.3e-4) and to round-off on the force-controlled slider (3e-15, asserted 1e-13).
     About 20 s. Planted: the re-meshed reference without the recession it holds (h0 = 0: the
@@ -177,7 +178,7 @@ def test_a_3d_run_re_meshes_and_wears_on_as_without(tmp_path):
             h5py.File(tmp_path / "0.9" / "results.h5") as b:
         _, ia, ib = np.intersect1d(np.round(a["windows/t"][:], 9), np.round(b["windows/t"][:], 9),
                                    return_indices=True)
-        assert ia.size >= 60
+        assert ia.size >= 45
         for body, volume in (("slider", 1e-13), ("base", 4e-4)):
             h0, h1 = a[f"interface/{body}/h"][:][ia], b[f"interface/{body}/h"][:][ib]
             assert h0.max() > 0.2e-3

@@ -31,8 +31,11 @@ def test_plane_strain_3d_reproduces_the_2d_glass_pair(tmp_path):
     width, the 3D pair is the 2D plane-strain pair at the matching in-plane mesh (2D level 0 =
     f = 1). The issue asks 2 %; the solution is z-invariant, so it agrees to the coupling
     tolerance (rtol 1e-6): measured 5e-8 / 7e-8 (slider / base midpoint wear), 3.6e-6 (the slider's
-    largest wear, at its edge), 4e-9 / 3e-10 (peak temperatures); asserted 1e-5."""
-    common = ["mesh.level=0", "loading.t_end=3.0", *QUIET]
+    largest wear, at its edge), 4e-9 / 3e-10 (peak temperatures); asserted 1e-5. Both with the
+    linear interface map: the 3D base ends at x = +-10 mm, the slider's reach, where the 2D base
+    goes on to +-20 mm, and the 'averaged' map (the scene's 'auto') narrows its window within half
+    a cell of a grid's end lines: the slider's largest wear 6.1e-4 apart with it."""
+    common = ["mesh.level=0", "loading.t_end=3.0", *QUIET, "contact.interface_map=linear"]
     two = run(tmp_path, "2d", "scenarios/glass.toml", common)
     three = run(tmp_path, "3d", "scenarios/glass.toml", common + KINDS_3D + [
         "mesh.refinement=1", "structural.side_faces=plane-strain", "geometry.base_half_width=5e-3",

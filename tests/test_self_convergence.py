@@ -162,10 +162,12 @@ def test_peak_at_names_the_window_end_and_node_of_the_largest_sample():
 
 
 def test_kink_lines_compare_every_ladder_with_its_equal_window_twin():
-    """docs/accuracy.md's verdict on the node-crossing diagnostic names each of its ladders
-    against the equal-window ladder of the same Δt, with their window counts, and says whether
-    the kinks account for a shortfall below 1.9 (planted: only the first ladder compared, as
-    before the study ran the diagnostic on both: the 10-1.25 ms sentence is missing)."""
+    """docs/accuracy.md's verdict on the node-crossing diagnostic (with the linear interface map)
+    names each of its ladders against the linear map's equal-window ladder of the same Δt, with
+    their window counts, and says whether the kinks account for a shortfall below 1.9 (planted:
+    only the first ladder compared, as before the study ran the diagnostic on both: the
+    10-1.25 ms sentence is missing); the linear map's ladders are set against the scene's own
+    (the averaged map's)."""
     from cosim.studies.convergence import MUST_KEYS, _kink_lines
 
     dts = [0.02, 0.01, 0.005, 0.0025, 0.00125]
@@ -176,7 +178,8 @@ def test_kink_lines_compare_every_ladder_with_its_equal_window_twin():
                                                "peak_T_slider": low}}
             for k, low in enumerate(lows)]}
 
-    found = {"3d": rec([95, 190, 380, 760, 1520], [1.89, 1.89]),
+    found = {"3d": rec([95, 190, 380, 760, 1520], [2.02, 1.95]),
+             "3d-linear": rec([95, 190, 380, 760, 1520], [1.89, 1.89]),
              "3d-crossings": rec([100, 200, 400, 800, 1600], [2.01, 1.85])}
     text = " ".join(_kink_lines(found, {"3d": "coarse 3D scene"}))
     assert ("3D (20–2.5 ms, 100, 200, 400, 800 windows against 95, 190, 380, 760): " in text
@@ -185,3 +188,5 @@ def test_kink_lines_compare_every_ladder_with_its_equal_window_twin():
     assert "peak T slider 2.01 (equal windows 1.89)" in first
     assert "so the kinks account for the shortfall below 1.9 there" in first
     assert "so the kinks do not account for the shortfall below 1.9 there" in second
+    assert "3D (20, 10, 5, 2.5 ms): wear slider 2.1 (averaged 2.1)" in text
+    assert "peak T slider 1.89 (averaged 2.02)" in text and "peak T slider 1.89 (averaged 1.95)" in text

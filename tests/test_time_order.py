@@ -230,14 +230,16 @@ def test_held_reproduces_the_numbers_before_the_key(tmp_path):
     restart at the slide start (components/thermal/fe.py), which removed its O(dt) error there:
     measured +0.469 % slider, +0.430 % base midpoint wear, +0.048 % and +0.013 % peak
     temperature against 535be2f; the values after it are asserted to 1e-9 relative (another
-    BLAS; 'linear' differs by 8e-3)."""
+    BLAS; 'linear' differs by 8e-3). With the interface map of that time,
+    contact.interface_map = 'linear' (the scene's 'auto' now averages: 2.7e-4 off)."""
     before = {"midpoint_wear_slider_m": 1.511315470608327e-07,
               "midpoint_wear_base_m": 1.6213739730238345e-08,
               "max_temperature_slider_K": 305.13416919331416,
               "max_temperature_base_K": 297.30520502763255}
     scenario = load_scenario("scenarios/reference.toml", [
         "coupling.dt=0.02", "mesh.level=0", "loading.t_end=3.0", "output.vtu=false",
-        "output.figures=false", "output.snapshots=[]", 'coupling.wear_inputs="held"'])
+        "output.figures=false", "output.snapshots=[]", 'coupling.wear_inputs="held"',
+        "contact.interface_map=linear"])
     summary = run_scenario(scenario, tmp_path / "run")
     assert summary["wear_inputs"] == {"wear_slider": "held", "wear_base": "held"}
     for key, value in before.items():
@@ -266,9 +268,11 @@ def test_reference_scene_is_second_order_by_default(tmp_path, record_property):
     the slide start): observed order over the 4 dt (log2 of the first over the last successive
     difference, / 2) of the final midpoint wear, of the contact temperature histories (max over
     nodes and the common window ends of the differences) and of the peak temperatures (the BDF2
-    interpolant's) >= 1.9. Measured (2026-12-25): wear slider 2.01, base 2.03; temperature
-    slider 2.43, base 2.22 (successive orders scatter, 1.67-2.83: the level-0 contact crossing
-    nodes); peak slider 1.92, base 2.03. The sampled peak (summary max_temperature_*, the largest
+    interpolant's) >= 1.9. Measured (2026-12-25, the scene's 'auto' interface map, averaged for
+    its flat slider): wear slider 2.01, base 2.08; temperature slider 2.42, base 2.23; peak
+    slider 1.96, base 2.04 (with contact.interface_map = 'linear': 2.01, 2.03, 2.43, 2.22, 1.92,
+    2.03: the level-0 scene's kinks at the node crossings cost less here than on the coarse 3D
+    scene below). The sampled peak (summary max_temperature_*, the largest
     value at a window end) scatters more (slider 1.68, base 2.44: each dt samples the peak at
     other instants). Planted faults: the thermal restart never true -> orders 0.92-1.08
     (measured); the default back to 'held' -> wear orders near 1; the peak taken as the sampled
@@ -280,20 +284,19 @@ def test_reference_scene_is_second_order_by_default(tmp_path, record_property):
     assert min(orders.values()) >= 1.9, orders
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("form", ["linear", "held"])
 def test_coarse_3d_scene_is_second_order_with_linear_inputs(form, tmp_path, record_property):
-    """A coarse 3D reference scene (15,720 structural DOFs), the same 4 dt as the 2D test:
-    'linear' wear inputs are second order in the midpoint wear and the contact temperatures
-    (asserted >= 1.9; measured: wear slider 2.15, base 2.20; temperature slider 2.41, base 2.14),
-    the base's peak temperature too (2.26); the slider's peak 1.89 (asserted >= 1.8 here, >= 1.9
-    on the halving ladder through the node crossings: the next test): it lies at the slider's
-    leading-edge node (x = 5 mm, z = 0) at t = 1.82 s in every run, 25 ms after the slider's
-    nodes cross the base's at X = 4 mm, and its successive differences over Δt² are
-    6.34, 6.02, 7.35 K/s² (irregular, not growing: an O(Δt²) constant that changes with where
-    the crossing falls in its window, no first-order term). 'held' stays first order in the wear
-    (measured 1.03 / 1.02, asserted < 1.4: the planted fault the test guards against; its
-    temperatures are second order as with 'linear').
+    """A coarse 3D reference scene (15,720 structural DOFs), the same 4 dt as the 2D test, with
+    its default interface map ('auto': averaged for the flat slider): 'linear' wear inputs are
+    second order in the midpoint wear, the contact temperatures and the peak temperatures
+    (asserted >= 1.9; measured: wear slider 2.11, base 2.17; temperature slider 2.39, base 2.15;
+    peak slider 2.02, base 2.08). Planted: contact.interface_map = 'linear' brings the
+    slider's peak to 1.89 (caught; the rest 2.14-2.41): the peak lies at the slider's
+    leading-edge node (x = 5 mm, z = 0) at t = 1.82 s, 25 ms after the slider's nodes cross the
+    base's at X = 4 mm, where the linear map's weights have a kink in X (the halving ladder
+    through the crossings, the slow test below, brings it back to 2.01). 'held' stays first
+    order in the wear (measured 1.03 / 1.02, asserted < 1.4: the planted fault the test guards
+    against; its temperatures are second order as with 'linear'). About 10 s.
     It ends at 1.9 s, before the slider's trailing edge reaches the base midpoint: at 2.0 s
     (X = A = L/2) the edge's pressure peak arrives on that node in the last window, and the base
     midpoint's wear difference between the two finest runs is erratic (measured orders 0.96 then
@@ -302,24 +305,25 @@ def test_coarse_3d_scene_is_second_order_with_linear_inputs(form, tmp_path, reco
                                                  COARSE_3D))
     record_property(f"orders_coarse_3d_{form}", orders)
     if form == "linear":
-        assert min(v for k, v in orders.items() if k != "peak_T_slider") >= 1.9, orders
-        assert orders["peak_T_slider"] >= 1.8, orders
+        assert min(orders.values()) >= 1.9, orders
     else:
         assert min(orders["h_slider"], orders["h_base"]) < 1.4, orders
 
 
 @pytest.mark.slow
 def test_coarse_3d_peak_is_second_order_through_the_node_crossings(tmp_path, record_property):
-    """The coarse 3D scene on the halving ladder with a window end on every node crossing
-    (:func:`cosim.studies.time_order.crossing_histories`, 100-800 windows): the slider's peak
-    temperature, 1.89 on equal windows (the test above), is second order, and so are the wear and
+    """The coarse 3D scene with the linear interface map on the halving ladder with a window end
+    on every node crossing (:func:`cosim.studies.time_order.crossing_histories`, 100-800
+    windows): the slider's peak temperature, 1.89 on equal windows with that map (the test
+    above's planted fault), is second order, and so are the wear and
     the base's peak (asserted >= 1.9; measured: peak T slider 2.01, base 2.11, wear slider 2.10,
     base 2.35; the slider peak's differences over Δt² 6.43, 6.31, 6.13 K/s² at 1.826 s): the
     kinks at the crossings account for the shortfall. Planted fault: the master's equal windows
     of at most Δt up to each crossing (the window ends before the halving ladder, step ratios
     1.67-1.92 between rungs): peak T slider 1.81, wear slider 1.80 (measured; caught)."""
-    histories("scenarios/reference_3d.toml", COARSE_3D, tmp_path / "equal", (0.01,))
-    runs = crossing_histories("scenarios/reference_3d.toml", COARSE_3D,
+    linear = [*COARSE_3D, "contact.interface_map=linear"]
+    histories("scenarios/reference_3d.toml", linear, tmp_path / "equal", (0.01,))
+    runs = crossing_histories("scenarios/reference_3d.toml", linear,
                               folder_of(tmp_path / "equal", 0.01), tmp_path / "crossings")
     orders = self_convergence_orders(runs)
     record_property("orders_coarse_3d_crossings", orders)

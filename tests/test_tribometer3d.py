@@ -70,9 +70,11 @@ def test_triangular_motion_in_3d_is_the_2d_one_with_plane_strain_faces(tmp_path)
     midpoint wear, 2.5e-5 the slider's largest wear at its edge, 4e-9 peak temperature;
     asserted 1e-6 and 1e-4). Planted fault: the 3D run silently given the paper's sinusoidal
     motion (what the former refusal guarded against) is caught by the reported motion and by the
-    slider's midpoint wear, 2.6 % off."""
+    slider's midpoint wear, 2.6 % off. Both with the linear interface map: the 'averaged' one
+    narrows its window within half a cell of the base's end lines, and the 3D base ends at the
+    slider's reach where the 2D base goes on (tests/test_runs3d.py)."""
     common = ["mesh.level=0", *QUIET, "loading.motion=triangular", "loading.amplitude=1e-3",
-              "loading.cycles=1"]
+              "loading.cycles=1", "contact.interface_map=linear"]
     runs = {"2d": run_scenario(load_scenario("scenarios/reference.toml", common), tmp_path / "2d"),
             "3d": run_scenario(load_scenario("scenarios/reference.toml", common + [
                 "geometry.dimension=3", "mesh.refinement=1", "structural.side_faces=plane-strain",

@@ -124,9 +124,13 @@ def test_pvd_lists_the_snapshots_as_a_time_series(run):
                 assert np.array_equal(block.point_data[name], alone.point_data[name]), name
             assert np.array_equal(block.cell_data["region_id"], alone.cell_data["region_id"])
     # the slider stands on the base where it presses: the base's loaded nodes lie under the
-    # slider's x extent in the shared frame (at 2 s the slider is 5 mm off the base's origin)
+    # slider's x extent in the shared frame (at 2 s the slider is 5 mm off the base's origin),
+    # or on the first base node beyond each edge (the scene's averaged interface map spreads an
+    # edge node's load over a window half a contact cell beyond it)
     reader.set_active_time_value(2.0)
     slider, base = reader.read()
     loaded = base.points[base.point_data["p_Pa"] > 0.0, 0]
-    assert loaded.size and slider.bounds[0] <= loaded.min() and loaded.max() <= slider.bounds[1]
+    xs = np.unique(base.points[:, 0])
+    below, above = xs[xs < slider.bounds[0] - 1e-12][-1], xs[xs > slider.bounds[1] + 1e-12][0]
+    assert loaded.size and below <= loaded.min() and loaded.max() <= above
     assert slider.field_data["X_m"][0] == pytest.approx(5e-3, rel=1e-12)
