@@ -23,6 +23,9 @@ from .time_order import (COARSE_3D, STUDY_DTS, crossing_histories, histories, lo
 
 #: the coarse 3D scene of the self-convergence check (full study only)
 SCENE_3D = Path(__file__).resolve().parents[2] / "scenarios" / "reference_3d.toml"
+#: the diagnostics' interface map: the schema's default, the base FE surface's shape functions (the
+#: scenes take "averaged", docs/accuracy.md section 2)
+LINEAR_MAP = "contact.interface_map=linear"
 
 
 def convergence_plan(reduced: bool = False) -> dict:
@@ -93,13 +96,16 @@ def convergence_study(scenario_path, out_dir, reduced: bool = False, workers: in
     plan["default_dt_s"] = base.get("coupling.dt")
     if not reduced:  # issue 19: the default's order on a coarse 3D scene, two 4-Δt ladders
         histories(SCENE_3D, COARSE_3D, out / "runs" / "coarse-3d", STUDY_DTS)
-        # the diagnostic of the kinks (docs/accuracy.md): window ends at the node crossings,
-        # halving ladders over the same five Δt
+        # the diagnostics of the kinks (docs/accuracy.md), with the linear interface map: equal
+        # windows, and window ends at the node crossings on halving ladders over the same Δt
         level = f"L{plan['level']}"
-        crossing_histories(scenario_path, [f"mesh.level={plan['level']}"],
+        histories(scenario_path, [f"mesh.level={plan['level']}", LINEAR_MAP],
+                  out / "runs" / "linear-2d", STUDY_DTS)
+        histories(SCENE_3D, [*COARSE_3D, LINEAR_MAP], out / "runs" / "linear-3d", STUDY_DTS)
+        crossing_histories(scenario_path, [f"mesh.level={plan['level']}", LINEAR_MAP],
                            out / "runs" / f"gs-iqn-ils-dt{dt_text(plan['rtol_dt'])}-{level}",
                            out / "runs" / "crossings-2d", STUDY_DTS)
-        crossing_histories(SCENE_3D, COARSE_3D, out / "runs" / "coarse-3d" / "dt10ms",
+        crossing_histories(SCENE_3D, [*COARSE_3D, LINEAR_MAP], out / "runs" / "coarse-3d" / "dt10ms",
                            out / "runs" / "crossings-3d", STUDY_DTS)
     plan["run_wall_time_s"] = time.perf_counter() - started
     return postprocess_convergence(results, plan, out)
@@ -166,10 +172,14 @@ def _self_convergence(rows, plan, out: Path) -> dict:
     if all(dt in ok for dt in STUDY_DTS):
         runs = [load_run(out / "runs" / ok[dt]["name"], dt) for dt in STUDY_DTS]
         found["2d"] = record(runs, plan["scenario"], [f"mesh.level={plan['level']}"])
-    for key, args in (("2d-crossings", (plan["scenario"], [f"mesh.level={plan['level']}"],
+    level, linear = [f"mesh.level={plan['level']}"], [*COARSE_3D, LINEAR_MAP]
+    for key, args in (("3d", (SCENE_3D, COARSE_3D, out / "runs" / "coarse-3d")),
+                      ("2d-linear", (plan["scenario"], [*level, LINEAR_MAP],
+                                     out / "runs" / "linear-2d")),
+                      ("3d-linear", (SCENE_3D, linear, out / "runs" / "linear-3d")),
+                      ("2d-crossings", (plan["scenario"], [*level, LINEAR_MAP],
                                         out / "runs" / "crossings-2d")),
-                      ("3d", (SCENE_3D, COARSE_3D, out / "runs" / "coarse-3d")),
-                      ("3d-crossings", (SCENE_3D, COARSE_3D, out / "runs" / "crossings-3d"))):
+                      ("3d-crossings", (SCENE_3D, linear, out / "runs" / "crossings-3d"))):
         found.update({key: r} if (r := load_record(*args)) else {})
     default = ok.get(plan.get("default_dt_s"))
     if default:
@@ -427,8 +437,10 @@ def self_convergence_lines(a: dict) -> list[str]:
     the default Δt."""
     found = a.get("self_convergence") or {}
     names = {"2d": "the study's scene (2D)", "3d": "coarse 3D scene",
-             "2d-crossings": "the study's scene (2D), window ends at the node crossings",
-             "3d-crossings": "coarse 3D scene, window ends at the node crossings"}
+             "2d-linear": "the study's scene (2D), linear interface map",
+             "3d-linear": "coarse 3D scene, linear interface map",
+             "2d-crossings": "the study's scene (2D), linear map, window ends at the node crossings",
+             "3d-crossings": "coarse 3D scene, linear map, window ends at the node crossings"}
     if not found:
         return []
     quantities = ("h_slider", "h_base", "T_slider", "T_base", "peak_T_slider", "peak_T_base",
@@ -521,7 +533,12 @@ def _kink_lines(found: dict, names: dict) -> list[str]:
                      + (f"below {MUST_ORDER:g}: {', '.join(low)}" if low else
                         f"wear and peak T all >= {MUST_ORDER:g}") + ".")
     text = ["**Where the orders reach 1.9.** " + " ".join(L),
-            "**Why the orders scatter around 2.** The slider's contact forces are mapped linearly "
+            "**Why the orders scatter around 2 with the linear interface map.** The scenes above "
+            "take `contact.interface_map = 'auto'` (scenarios/reference.toml), which for their "
+            "flat slider is `'averaged'` (`components/discretisation/interface.py`): along x the "
+            "linear interpolant averaged over one smallest cell, so the map's weights are C¹ in "
+            "the offset X. With `'linear'` (what `'auto'` gives the point and line contacts) "
+            "the slider's contact forces are mapped linearly "
             "onto the base nodes (and the base surface is piecewise linear under the slider's "
             "nodes), so every time the slider's contact nodes pass the base's (X = k × the contact "
             "node spacing on these matching meshes) the base's wear inputs and the frictional heat "
@@ -541,7 +558,7 @@ def _kink_lines(found: dict, names: dict) -> list[str]:
             "step ratios than 2 whose orders are not the scheme's); not a default: it adds windows "
             "and needs matching contact meshes:"]
     for key in ("2d-crossings", "3d-crossings"):
-        r, plain = found.get(key), found.get(key.split("-")[0])
+        r, plain = found.get(key), found.get(f"{key[:2]}-linear")
         if not (r and plain):
             continue
         equal = {tuple(ladder["dts_s"]): at for at, ladder in enumerate(plain["ladders"])}
@@ -561,7 +578,32 @@ def _kink_lines(found: dict, names: dict) -> list[str]:
                    if lo >= MUST_ORDER > lo_plain else
                    f", so the kinks do not account for the shortfall below {MUST_ORDER:g} there."
                    if lo < MUST_ORDER else "."))
-    return [" ".join(text[:1]), "", " ".join(text[1:])]
+    return [" ".join(text[:1]), "", *_linear_lines(found), "", " ".join(text[1:])]
+
+
+def _linear_lines(found: dict) -> list[str]:
+    """The scenes' ladders again with the linear interface map (``contact.interface_map =
+    'linear'``, :mod:`components.discretisation.interface`; equal windows, the same Δt): each
+    ladder's orders against the scenes' own map's (Markdown lines; none without the runs)."""
+    ms = lambda dts: ", ".join(f"{d * 1e3:g}" for d in dts)  # noqa: E731
+    text = []
+    for key in ("2d-linear", "3d-linear"):
+        r, own = found.get(key), found.get(key[:2])
+        if not (r and own):
+            continue
+        for ladder, scene in zip(r["ladders"], own["ladders"]):
+            o, p = ladder["orders"], scene["orders"]
+            lo = min(o[q] for q in MUST_KEYS)
+            text.append(f"{key[:2].upper()} ({ms(ladder['dts_s'])} ms): "
+                        + ", ".join(f"{label} {fmt(o[q], 3)} (averaged {fmt(p[q], 3)})"
+                                    for q, label in MUST_KEYS.items())
+                        + f"; the lowest {fmt(lo, 3)}"
+                        + (f" (>= {MUST_ORDER:g})." if lo >= MUST_ORDER else
+                           f" (below {MUST_ORDER:g})."))
+    if not text:
+        return []
+    return [" ".join(["**The same ladders with the linear map** (`contact.interface_map = "
+                      "'linear'`, equal windows):", *text])]
 
 
 def _convergence_report(rows, a, plan) -> str:
