@@ -90,9 +90,10 @@ def test_averaged_weights_are_nonnegative_and_exact_for_linear_fields():
     assert np.all(m.weights >= 0)
     np.testing.assert_allclose(m.to_slider(5.0 + 200.0 * BASE_X), 5.0 + 200.0 * points,
                                rtol=1e-13)
-    inside = np.abs(points) < 9e-3  # cells of 0.25 mm
+    inside = np.abs(points) < 9e-3  # on the uniform cells, h = 0.25 mm
+    h = np.min(np.diff(BASE_X))
     err = m.to_slider(4e4 * BASE_X ** 2)[inside] - 4e4 * points[inside] ** 2
-    np.testing.assert_allclose(err, 8e4 * 0.25e-3 ** 2 / 8, rtol=1e-9)
+    np.testing.assert_allclose(err, 8e4 * h ** 2 / 8, rtol=1e-9)
 
 
 def test_averaged_weights_have_no_kink_when_nodes_pass():

@@ -17,7 +17,7 @@ nodal values at the slider's points, as a tensor product of one stencil per axis
   paper's scenes): along x, the sliding axis, the linear interpolant averaged over a window as
   wide as the grid's smallest cell, centred on the point (narrowed within half a cell of the
   grid's end lines and of the lines where the base's surface material changes, the glass
-  strip's edges, which it then does not cross: :func:`material_breaks`); across (z), linear. The weights vary with X(t) with a
+  strip's edges, which it then does not cross: :func:`surface_grid`); across (z), linear. The weights vary with X(t) with a
   continuous derivative (the average of a continuous function over a sliding window): no kink.
   They are >= 0 and linear fields are exact; a smooth field is smoothed by f'' h^2 / 8 on a
   uniform grid (h the cell), the linear interpolation's own largest error.
@@ -112,7 +112,7 @@ class ContactGrid:
 
     def break_at(self, lines: np.ndarray) -> None:
         """Make the x grid ``lines`` (m) stops of the averaged form's window, as the grid's ends
-        are (:func:`material_breaks`)."""
+        are (:func:`surface_grid`)."""
         self.stops = np.unique(np.concatenate([self.lines[0][[0, -1]], np.asarray(lines, float)]))
 
     def cells(self, points: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -153,7 +153,6 @@ def _averaged(lines: np.ndarray, i: np.ndarray, t: np.ndarray,
     x = lines[i] + t * (lines[i + 1] - lines[i])
     j = np.clip(np.searchsorted(stops, x), 1, stops.size - 1)
     r = np.minimum(0.5 * np.min(np.diff(lines)), np.minimum(x - stops[j - 1], stops[j] - x))
-    r = np.maximum(r, 0.0)
     lo, hi = x - r, x + r
     start = np.clip(np.searchsorted(lines, lo, side="right") - 1, 0, last - 1)
     weights = np.zeros((x.size, 3))
@@ -227,24 +226,41 @@ class InterfaceMap:
                                          for k in range(self.corners.shape[1])))
 
 
-def material_breaks(grid: ContactGrid, mesh, materials) -> np.ndarray:
-    """The x lines (m) of ``grid`` on which the material of the base's contact facets changes
-    along x (at any z): the facets of ``mesh``'s ``contact`` boundary (on ``grid``), each with
-    the material of its element (``materials``, one per element of ``mesh``). The averaged map's
-    window stops there (:meth:`ContactGrid.break_at`), so a load the partition split for one
-    material is not spread onto nodes of the other."""
+def surface_materials(grid: ContactGrid, mesh, materials: list) -> list:
+    """The material of the base contact facet on each cell of ``grid`` (flat cell index,
+    :func:`cells_of`): the facets of ``mesh``'s ``contact`` boundary, each with the material of
+    its element (``materials``, one per element of ``mesh``)."""
     facets = mesh.boundaries["contact"]
-    centres = mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T  # (facets, dim)
-    index, _ = grid.cells(_tangential(centres[:, 0] if mesh.p.shape[0] == 2 else
-                                      centres[:, [0, 2]]))
+    centres = mesh.p[:, mesh.facets[:, facets]].mean(axis=1).T  # (facets, dim): x, y(, z)
+    cell = cells_of(grid, centres[:, [0, 2][:len(grid.lines)]])
+    facet = np.full(int(np.prod([lines.size - 1 for lines in grid.lines])), -1)
+    facet[cell] = np.arange(facets.size)
+    if np.any(facet < 0):
+        raise ValueError("base contact facets do not tile the grid of its contact nodes")
+    return [materials[e] for e in mesh.f2t[0, facets[facet]]]
+
+
+def material_breaks(grid: ContactGrid, cell_materials: list) -> np.ndarray:
+    """The x lines (m) of ``grid`` on which the material of its cells (``cell_materials``, flat
+    cell index: :func:`surface_materials`) changes along x, at any z."""
     kinds: list = []
-    for e in mesh.f2t[0, facets]:
-        if materials[e] not in kinds:
-            kinds.append(materials[e])
-    key = np.full(tuple(lines.size - 1 for lines in grid.lines), -1)
-    key[tuple(index)] = [kinds.index(materials[e]) for e in mesh.f2t[0, facets]]
+    for m in cell_materials:
+        if m not in kinds:
+            kinds.append(m)
+    key = np.array([kinds.index(m) for m in cell_materials]).reshape(
+        [lines.size - 1 for lines in grid.lines])
     changes = key[1:] != key[:-1]  # between consecutive cells along x
     return grid.lines[0][1:-1][np.any(changes.reshape(changes.shape[0], -1), axis=1)]
+
+
+def surface_grid(base: np.ndarray, form: str, mesh, materials: list) -> ContactGrid:
+    """The :class:`ContactGrid` of the base contact nodes' tangential coordinates ``base`` (m)
+    in ``form``, its averaging window stopped at the base's material edges along x (so a load
+    the partition split for one material is not spread onto nodes of the other); ``mesh`` and
+    ``materials`` (one per element) as in :func:`surface_materials`."""
+    grid = ContactGrid(base, form)
+    grid.break_at(material_breaks(grid, surface_materials(grid, mesh, materials)))
+    return grid
 
 
 def cells_of(grid: ContactGrid, centres: np.ndarray) -> np.ndarray:

@@ -50,8 +50,8 @@ from ..contract import ComponentError, NativeComponent, Port
 from .moving_block import BASE_FRAME_KEY, TRACK_KEY, ContactSurface, block_mesh, frame_checks
 from .coulomb import InterfaceOperator, StickSlip, StickSlipError, plastic_slip, solve_stick_slip
 from ..discretisation.fe import boundary_weights, contact_nodes, element_materials
-from ..discretisation.interface import (MAP_FORMS, MAP_KEY, ContactGrid, InterfaceMap,
-                                        material_breaks, scene_map_form)
+from ..discretisation.interface import (MAP_KEY, ContactGrid, InterfaceMap, scene_map_form,
+                                        surface_grid)
 from ..discretisation.mirror import mirror_nodes
 from ..bodies.kinematics import Kinematics, kinematics_from_scenario, load_function, normal_load_from_scenario
 from ..keys import COEFFICIENT, PENALTY, Key
@@ -459,9 +459,7 @@ class ContactStepping(TwoBodies, NativeComponent):
         self.normal_load = load_function(normal_load)
         self.thermal_strain, self.T0 = thermal_strain, float(T0)
         self.penalty_factor, self.crown_radius = penalty_factor, crown_radius
-        if interface_map not in MAP_FORMS:
-            raise ValueError(f"contact.interface_map = {interface_map!r} is not one of {MAP_FORMS}")
-        self.interface_form = interface_map
+        self.interface_form = interface_map  # checked by the ContactGrid it builds
 
     def _contact_ports(self, slider_mesh, base_mesh, slider_material: Material,
                        base_material: Material) -> tuple:
@@ -604,9 +602,9 @@ class StructuralComponent(ContactStepping):
         along = {b: tangential_coordinates(self.space, self.contact_coordinates(b))
                  for b in ("slider", "base")}
         self.slider_tangential = along["slider"]
-        self.base_grid = ContactGrid(along["base"], self.interface_form)
-        if base_block is None:  # the moving block carries no material edges (frame_checks)
-            self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
+        # the lab-frame ports' grid; the moving block carries no material edges (frame_checks)
+        self.base_grid = (surface_grid(along["base"], self.interface_form, base_mesh, base_mats)
+                          if base_block is None else ContactGrid(along["base"], self.interface_form))
         #: the slider-to-block map at offset 0 (None: the base is solved in the lab frame)
         self.block_map = None if base_block is None else InterfaceMap(
             ContactGrid(tangential_coordinates(self.space, self.base.mesh.p[:, self.base.nodes].T),

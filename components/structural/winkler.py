@@ -16,7 +16,7 @@ import scipy.sparse as sp
 
 from . import friction as friction_laws
 from ..discretisation.fe import element_materials
-from ..discretisation.interface import ContactGrid, InterfaceMap, material_breaks
+from ..discretisation.interface import InterfaceMap, surface_grid
 from ..discretisation.surface import (ReducedBody, facet_under, node_average, reduced_body,
                                       surface_facets)
 from ..bodies.materials import Material
@@ -170,8 +170,7 @@ class WinklerStructural(ContactStepping):
         self.outputs = self._contact_ports(slider_mesh, base_mesh, slider_material, base_material)
         self._heights = {"slider": slider_mesh.p[1, self.slider.nodes].copy(),
                          "base": base_mesh.p[1, self.base.nodes].copy()}
-        self.base_grid = ContactGrid(self.base_x, self.interface_form)
-        self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
+        self.base_grid = surface_grid(self.base_x, self.interface_form, base_mesh, base_mats)
         self._map_key = None
         self.initialize(0.0)
 

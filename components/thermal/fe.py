@@ -67,8 +67,8 @@ from .advection import ADVECTION_KEYS, Advection, MaterialFlow, flow_of, mirror_
 from .heat_boundary import BOUNDARY_KEYS, HeatBoundary, boundary_of
 from ..discretisation.fe import (Factorization, boundary_weights, contact_nodes, element_field, element_materials,
                  scalar_basis)
-from ..discretisation.interface import (MAP_KEY, ContactGrid, InterfaceMap, cells_of,
-                                        material_breaks, scene_map_form)
+from ..discretisation.interface import (MAP_KEY, InterfaceMap, cells_of, scene_map_form,
+                                        surface_grid, surface_materials)
 from ..discretisation.solvers import GeneralLUFactorization
 from ..keys import Key
 from ..bodies.kinematics import kinematics_from_scenario
@@ -352,9 +352,8 @@ class ThermalComponent(NativeComponent):
                  for b, mesh, body in (("slider", slider_mesh, self.slider),
                                        ("base", base_mesh, self.base))}
         self.slider_tangential = along["slider"]
-        self.base_grid = ContactGrid(along["base"], interface_map)
-        self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
-        surface = self.surface_materials(base_mesh, base_mats)
+        self.base_grid = surface_grid(along["base"], interface_map, base_mesh, base_mats)
+        surface = surface_materials(self.base_grid, base_mesh, base_mats)
         self._surface_props = np.array([[m.k, m.diffusivity, m.effusivity] for m in surface]).T
         self._under_key = None
         xs = slider_mesh.p[0, self.slider.nodes]
@@ -434,18 +433,6 @@ class ThermalComponent(NativeComponent):
         return HeatBody(mesh, materials, solver=self.space.solver,
                         conditions=self.conditions.get(body), flow=self.flows.get(body),
                         general_solver=self.space.general_solver)
-
-    def surface_materials(self, base_mesh, materials: list[Material]) -> list[Material]:
-        """The material of the base contact facet on each cell of the base's contact grid
-        (flat cell index, :func:`components.discretisation.interface.cells_of`)."""
-        facets = base_mesh.boundaries["contact"]
-        centres = base_mesh.p[:, base_mesh.facets[:, facets]].mean(axis=1).T  # (facets, dim)
-        cell = cells_of(self.base_grid, tangential_coordinates(self.space, centres))
-        facet = np.full(int(np.prod([lines.size - 1 for lines in self.base_grid.lines])), -1)
-        facet[cell] = np.arange(facets.size)
-        if np.any(facet < 0):
-            raise ValueError("base contact facets do not tile the grid of its contact nodes")
-        return [materials[e] for e in base_mesh.f2t[0, facets[facet]]]
 
     def interface_map(self, X: float) -> InterfaceMap:
         """Map between the slider's and the base's contact nodes at offset X (m)."""

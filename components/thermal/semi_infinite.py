@@ -18,7 +18,7 @@ from scipy.special import erfc
 from . import partition as partition_laws
 from ..contract import ComponentError, NativeComponent
 from ..discretisation.fe import element_materials
-from ..discretisation.interface import MAP_KEY, ContactGrid, InterfaceMap, material_breaks
+from ..discretisation.interface import MAP_KEY, InterfaceMap, surface_grid
 from ..discretisation.surface import (ReducedBody, facet_under, node_average, reduced_body,
                                       surface_facets)
 from ..bodies.materials import Material
@@ -100,8 +100,7 @@ class SemiInfiniteThermal(NativeComponent):
         self._facet_props = np.array([[m.k, m.diffusivity, m.effusivity] for m in facet_mat]).T
         self.slider_x = slider_mesh.p[0, self.slider.nodes]
         self.base_x = base_mesh.p[0, self.base.nodes]
-        self.base_grid = ContactGrid(self.base_x, interface_map)
-        self.base_grid.break_at(material_breaks(self.base_grid, base_mesh, base_mats))
+        self.base_grid = surface_grid(self.base_x, interface_map, base_mesh, base_mats)
         self.slider_length = float(np.ptp(self.slider_x))
         s = slider_material
         self._e_s, self._kappa_s = s.effusivity, s.diffusivity
